@@ -1,0 +1,30 @@
+"""``aquaevo validate``: closed-form physics checks of the whole simulation stack."""
+
+from __future__ import annotations
+
+from aquaevo.water.checks import Check, all_checks
+from aquaevo.water.config import WaterConfig
+
+
+def run_checks(water: WaterConfig | None = None) -> list[Check]:
+    """Run every check and return the results."""
+    return [thunk() for thunk in all_checks(water)]
+
+
+def summary(checks: list[Check]) -> dict:
+    """The ``--json`` document: ``{"passed": bool, "checks": [...]}``."""
+    return {"passed": all(c.passed for c in checks), "checks": [c.as_dict() for c in checks]}
+
+
+def format_table(checks: list[Check]) -> str:
+    width = max(len(c.name) for c in checks)
+    lines = [f"{'check':<{width}}  {'expected':>13}  {'measured':>13}  {'rel_error':>9}  "
+             f"{'tolerance':>9}  result"]
+    for c in checks:
+        lines.append(
+            f"{c.name:<{width}}  {c.expected:>13.6g}  {c.measured:>13.6g}  {c.rel_error:>9.2e}  "
+            f"{c.tolerance:>9.1e}  {'pass' if c.passed else 'FAIL'}  [{c.unit}]"
+        )
+    failed = sum(not c.passed for c in checks)
+    lines.append(f"{len(checks) - failed} passed, {failed} failed")
+    return "\n".join(lines)

@@ -1,0 +1,19 @@
+"""The water: buoyancy and quadratic drag for MuJoCo rigid bodies (the MuJoCo plugin ``aquaevo.water``).
+
+- :class:`WaterConfig`: the plugin's settings (its config keys), validated.
+- :func:`add_water`, :func:`add_water_to_xml`: put the water into an ``MjSpec`` or an MJCF string.
+- :func:`reference_wrenches`: the NumPy twin of the plugin's equations.
+"""
+
+from aquaevo.water.config import PLUGIN_NAME, WaterConfig
+from aquaevo.water.mjcf import add_water, add_water_to_xml
+from aquaevo.water.reference import reference_qfrc, reference_wrenches
+
+__all__ = [
+    "PLUGIN_NAME",
+    "WaterConfig",
+    "add_water",
+    "add_water_to_xml",
+    "reference_qfrc",
+    "reference_wrenches",
+]

@@ -1,0 +1,84 @@
+"""Settings of the water: the config keys of the MuJoCo plugin ``aquaevo.water``.
+
+The plugin's name and these keys are a public contract (other tools write them into MJCF files).
+Defaults are the paper's (Nakamura et al. 2009, section 2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+PLUGIN_NAME = "aquaevo.water"
+DRAG_READINGS = ("pressure", "projected")
+
+
+@dataclass(frozen=True)
+class WaterConfig:
+    """The water's physical constants and the reading of the drag law.
+
+    Gravity is the model's ``opt.gravity`` and the water's own velocity is ``opt.wind``; neither
+    is a key here.
+    """
+
+    density: float = 998.203  # kg/m^3, rho of eqs. (1) and (2)
+    cd_sphere: float = 0.47  # drag coefficient of sphere geoms
+    cd_box: float = 1.50  # drag coefficient of box geoms
+    cd_mesh: float = 2.10  # drag coefficient of mesh geoms
+    drag: str = "pressure"  # "pressure" (along the face normal) or "projected" (along -u)
+    exclude_groups: tuple[int, ...] = ()  # geom groups that feel no water at all
+
+    def __post_init__(self) -> None:
+        for name in ("density", "cd_sphere", "cd_box", "cd_mesh"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"water.{name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"water.{name} must be a finite number >= 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        if self.drag not in DRAG_READINGS:
+            raise ValueError(
+                f"water.drag must be one of {', '.join(map(repr, DRAG_READINGS))}, got {self.drag!r}"
+            )
+        groups = self.exclude_groups
+        if isinstance(groups, str | bytes) or not hasattr(groups, "__iter__"):
+            raise ValueError(f"water.exclude_groups must be a list of integers, got {groups!r}")
+        groups = tuple(groups)
+        for g in groups:
+            if isinstance(g, bool) or not isinstance(g, int) or not 0 <= g <= 30:
+                raise ValueError(
+                    f"water.exclude_groups must hold geom groups, integers 0-30, got {g!r}"
+                )
+        object.__setattr__(self, "exclude_groups", groups)
+
+    def plugin_config(self) -> dict[str, str]:
+        """The plugin's config attributes (key -> value string), exact to the last bit."""
+        return {
+            "density": repr(self.density),
+            "cd_sphere": repr(self.cd_sphere),
+            "cd_box": repr(self.cd_box),
+            "cd_mesh": repr(self.cd_mesh),
+            "drag": self.drag,
+            "exclude_groups": " ".join(str(g) for g in self.exclude_groups),
+        }
+
+    def drag_coefficient(self, geom_type: str) -> float:
+        """C_D for a geom type name: 'sphere', 'box' or 'mesh'."""
+        return {"sphere": self.cd_sphere, "box": self.cd_box, "mesh": self.cd_mesh}[geom_type]
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any], *, where: str = "water") -> WaterConfig:
+        """Build from a mapping (e.g. a TOML table); an unknown key is refused by name."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(
+                f"unknown key {where}.{unknown[0]}; valid keys are: {', '.join(sorted(known))}"
+            )
+        return cls(**dict(values))
+
+    def to_mapping(self) -> dict[str, Any]:
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
+                for f in fields(self)}

@@ -1,0 +1,38 @@
+import aquaevo  # noqa: F401  (registers the water plugin for every test)
+import mujoco
+import numpy as np
+import pytest
+
+BOX, SPHERE, MESH = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_MESH
+
+
+def random_water_spec(rng: np.random.Generator, *, nbody: int = 3, meshes: bool = True):
+    """A spec of free bodies with random boxes, spheres and convex meshes at random poses."""
+    spec = mujoco.MjSpec()
+    spec.option.gravity = rng.normal(size=3) * 5
+    spec.option.wind = rng.normal(size=3)
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.1, 0.2, 0], pos=[0, 0, 3])
+    if meshes:
+        for i in range(2):
+            spec.add_mesh(name=f"hull{i}", uservert=(rng.normal(size=(12, 3)) * [0.3, 0.2, 0.1])
+                          .ravel().tolist())
+    for _ in range(nbody):
+        body = spec.worldbody.add_body(pos=rng.normal(size=3), quat=rng.normal(size=4))
+        body.add_freejoint()
+        for _ in range(rng.integers(1, 4)):
+            kind = rng.choice([BOX, SPHERE, MESH] if meshes else [BOX, SPHERE])
+            geom = body.add_geom(type=kind, pos=rng.normal(size=3) * 0.3, quat=rng.normal(size=4),
+                                 density=rng.uniform(500, 1500))
+            if kind == BOX:
+                geom.size = rng.uniform(0.01, 0.5, 3)
+            elif kind == SPHERE:
+                geom.size = [rng.uniform(0.02, 0.3), 0, 0]
+            else:
+                geom.meshname = f"hull{rng.integers(2)}"
+    return spec
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
