@@ -1,9 +1,12 @@
-import aquaevo  # noqa: F401  (registers the water plugin for every test)
 import mujoco
 import numpy as np
 import pytest
 
-BOX, SPHERE, MESH = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_MESH
+import aquaevo  # noqa: F401  (registers the water plugin for every test)
+
+BOX = mujoco.mjtGeom.mjGEOM_BOX
+SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
+MESH = mujoco.mjtGeom.mjGEOM_MESH
 
 
 def random_water_spec(rng: np.random.Generator, *, nbody: int = 3, meshes: bool = True):

@@ -20,7 +20,8 @@ def compile_with(config_xml: str, geoms: str = BOX) -> mujoco.MjModel:
 
 def test_defaults_are_the_papers():
     c = WaterConfig()
-    assert (c.density, c.cd_sphere, c.cd_box, c.cd_mesh, c.drag) == (998.203, 0.47, 1.5, 2.1, "pressure")
+    assert (c.density, c.cd_sphere, c.cd_box, c.cd_mesh) == (998.203, 0.47, 1.5, 2.1)
+    assert c.drag == "pressure" and c.exclude_groups == ()
 
 
 @pytest.mark.parametrize(
@@ -51,7 +52,7 @@ def test_from_mapping_names_unknown_key():
     ("config_xml", "message"),
     [
         ('<config key="density" value="-1"/>', "'density' must be a finite number >= 0, got '-1'"),
-        ('<config key="cd_box" value="fast"/>', "'cd_box' must be a finite number >= 0, got 'fast'"),
+        ('<config key="cd_box" value="fast"/>', "'cd_box' must be a finite number >= 0, got 'fa"),
         ('<config key="cd_sphere" value="inf"/>', "'cd_sphere' must be a finite number"),
         ('<config key="drag" value="viscous"/>', "'drag' must be 'pressure' or 'projected'"),
         ('<config key="exclude_groups" value="1 x"/>', "'exclude_groups' must be geom groups"),
@@ -85,7 +86,8 @@ def test_world_geoms_of_any_type_are_ignored():
 def test_add_water_to_xml_keeps_existing_extension_and_refuses_a_second_water():
     xml = (
         '<mujoco><extension><plugin plugin="mujoco.pid"/></extension>'
-        '<worldbody><body><freejoint/><geom type="box" size=".1 .1 .1"/></body></worldbody></mujoco>'
+        '<worldbody><body><freejoint/><geom type="box" size=".1 .1 .1"/></body></worldbody>'
+        "</mujoco>"
     )
     once = add_water_to_xml(xml, WaterConfig(drag="projected"))
     spec = mujoco.MjSpec.from_string(once)

@@ -8,11 +8,12 @@ import textwrap
 import mujoco
 import numpy as np
 import pytest
-from conftest import BOX, random_water_spec
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aquaevo.water import WaterConfig, add_water, add_water_to_xml, reference_qfrc
+
+from conftest import BOX, random_water_spec
 
 configs = st.builds(
     WaterConfig,

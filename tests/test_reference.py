@@ -3,12 +3,13 @@
 import mujoco
 import numpy as np
 import pytest
-from conftest import BOX, MESH, SPHERE
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aquaevo.water import WaterConfig, add_water, reference_wrenches
 from aquaevo.water.reference import clip_polygon, face_wrench, polygon_moments
+
+from conftest import BOX, MESH, SPHERE
 
 finite = st.floats(-3, 3, allow_nan=False)
 vec3 = st.tuples(finite, finite, finite).map(np.array)

@@ -1,4 +1,4 @@
-"""The water: buoyancy and quadratic drag for MuJoCo rigid bodies (the MuJoCo plugin ``aquaevo.water``).
+"""The water: buoyancy and quadratic drag for MuJoCo rigid bodies (plugin ``aquaevo.water``).
 
 - :class:`WaterConfig`: the plugin's settings (its config keys), validated.
 - :func:`add_water`, :func:`add_water_to_xml`: put the water into an ``MjSpec`` or an MJCF string.

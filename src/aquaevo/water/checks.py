@@ -89,7 +89,8 @@ def neutral_drift(water: WaterConfig) -> Check:
 
 
 def sphere_terminal(water: WaterConfig, density: float, name: str) -> Check:
-    """A sphere of another density sinks or rises at v = sqrt(2 |rho_s - rho| V g / (rho C_D pi r^2))."""
+    """A sphere of another density sinks or rises at v = sqrt(|rho_s - rho| V g / (k pi r^2)),
+    k = rho C_D / 2."""
     r = 0.05
     spec = _spec(water)
     body = spec.worldbody.add_body(pos=[0, 5, 0])
@@ -197,7 +198,9 @@ def mesh_box_terminal(water: WaterConfig) -> Check:
                   "m/s")
 
 
-def plate_damping_constant(water: WaterConfig, half: tuple[float, float, float], axis: int) -> float:
+def plate_damping_constant(
+    water: WaterConfig, half: tuple[float, float, float], axis: int
+) -> float:
     """K (N m s^2) in I dw/dt = -K w|w| for a box of half sizes ``half`` spinning about its
     principal ``axis``: the four faces parallel to the axis, exactly integrated."""
     c = half[axis]
@@ -211,7 +214,8 @@ def plate_damping_constant(water: WaterConfig, half: tuple[float, float, float],
 
 def plate_decay(water: WaterConfig, axis: int, name: str) -> Check:
     """A neutral thin plate spinning about a central principal axis (hinge), no other force:
-    w(t) = w0 / (1 + K w0 t / I). About the normal (axis 1) a centroid-sampled face feels nothing."""
+    w(t) = w0 / (1 + K w0 t / I). About the normal (axis 1) a centroid-sampled face feels
+    nothing."""
     half, w0, seconds = (0.15, 0.005, 0.1), 10.0, 1.0
     spec = _spec(water)
     body = spec.worldbody.add_body(pos=[0, 5, 0])

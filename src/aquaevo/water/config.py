@@ -39,9 +39,8 @@ class WaterConfig:
                 raise ValueError(f"water.{name} must be a finite number >= 0, got {value!r}")
             object.__setattr__(self, name, float(value))
         if self.drag not in DRAG_READINGS:
-            raise ValueError(
-                f"water.drag must be one of {', '.join(map(repr, DRAG_READINGS))}, got {self.drag!r}"
-            )
+            valid = ", ".join(map(repr, DRAG_READINGS))
+            raise ValueError(f"water.drag must be one of {valid}, got {self.drag!r}")
         groups = self.exclude_groups
         if isinstance(groups, str | bytes) or not hasattr(groups, "__iter__"):
             raise ValueError(f"water.exclude_groups must be a list of integers, got {groups!r}")

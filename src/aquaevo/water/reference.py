@@ -25,7 +25,8 @@ _SUPPORTED = {
 
 
 def polygon_moments(poly: np.ndarray) -> dict[tuple[int, int], float]:
-    """Exact moments int s^p t^q dA (p + q <= 3) of a simple polygon ``poly`` (n, 2), any winding."""
+    """Exact moments int s^p t^q dA (p + q <= 3) of a simple polygon ``poly`` (n, 2), either
+    winding."""
     if len(poly) < 3:
         return dict.fromkeys(MONOMIALS, 0.0)
     a, b = poly, np.roll(poly, -1, axis=0)
