@@ -9,8 +9,9 @@
 //
 // The clipped region {u.n > 0} of a face is a convex polygon; every integrand is a polynomial of
 // degree <= 3 in the face's 2-D coordinates, so the forces follow exactly from the polygon's
-// moments M_pq = int s^p t^q dA (p + q <= 3), computed with a 7-point triangle rule exact for
-// cubics.  The NumPy twin (reference.py) computes the same moments by Green's theorem instead.
+// moments M_pq = int s^p t^q dA (p + q <= 3), in closed form from its vertices.  Faces are
+// handled in their geom's frame.  The NumPy twin (reference.py) computes the moments by
+// Gauss-Legendre quadrature of Green's theorem along each edge, in the world frame.
 
 #include <math.h>
 #include <stdio.h>
@@ -59,6 +60,66 @@ typedef struct {
   int ntri;
   aqTri* tri;
 } aqWater;
+
+//---------------------------------- small vector helpers ------------------------------------------
+// inlined here: the library's mju_* equivalents are calls across the shared-library boundary, and
+// the face loop makes dozens of them per face
+
+static inline void v_copy(mjtNum r[3], const mjtNum a[3]) {
+  r[0] = a[0];
+  r[1] = a[1];
+  r[2] = a[2];
+}
+static inline void v_add(mjtNum r[3], const mjtNum a[3]) {
+  r[0] += a[0];
+  r[1] += a[1];
+  r[2] += a[2];
+}
+static inline void v_addscl(mjtNum r[3], const mjtNum a[3], mjtNum s) {
+  r[0] += s * a[0];
+  r[1] += s * a[1];
+  r[2] += s * a[2];
+}
+static inline void v_scl(mjtNum r[3], const mjtNum a[3], mjtNum s) {
+  r[0] = s * a[0];
+  r[1] = s * a[1];
+  r[2] = s * a[2];
+}
+static inline void v_sub(mjtNum r[3], const mjtNum a[3], const mjtNum b[3]) {
+  r[0] = a[0] - b[0];
+  r[1] = a[1] - b[1];
+  r[2] = a[2] - b[2];
+}
+static inline mjtNum v_dot(const mjtNum a[3], const mjtNum b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static inline mjtNum v_norm(const mjtNum a[3]) { return sqrt(v_dot(a, a)); }
+static inline void v_cross(mjtNum r[3], const mjtNum a[3], const mjtNum b[3]) {
+  mjtNum x = a[1] * b[2] - a[2] * b[1];
+  mjtNum y = a[2] * b[0] - a[0] * b[2];
+  mjtNum z = a[0] * b[1] - a[1] * b[0];
+  r[0] = x;
+  r[1] = y;
+  r[2] = z;
+}
+// r = R a, R row-major 3x3
+static inline void v_mat(mjtNum r[3], const mjtNum R[9], const mjtNum a[3]) {
+  mjtNum x = R[0] * a[0] + R[1] * a[1] + R[2] * a[2];
+  mjtNum y = R[3] * a[0] + R[4] * a[1] + R[5] * a[2];
+  mjtNum z = R[6] * a[0] + R[7] * a[1] + R[8] * a[2];
+  r[0] = x;
+  r[1] = y;
+  r[2] = z;
+}
+// r = R^T a
+static inline void v_matT(mjtNum r[3], const mjtNum R[9], const mjtNum a[3]) {
+  mjtNum x = R[0] * a[0] + R[3] * a[1] + R[6] * a[2];
+  mjtNum y = R[1] * a[0] + R[4] * a[1] + R[7] * a[2];
+  mjtNum z = R[2] * a[0] + R[5] * a[1] + R[8] * a[2];
+  r[0] = x;
+  r[1] = y;
+  r[2] = z;
+}
 
 //---------------------------------- configuration -------------------------------------------------
 
@@ -146,35 +207,33 @@ static int aq_geom_in_water(const mjModel* m, const aqConfig* cfg, int i) {
 
 //---------------------------------- polygon moments -----------------------------------------------
 
-// moments of a triangle, added into M (order 00 10 01 20 11 02 30 21 12 03); exact for cubics:
-// vertices weight 1/20, edge midpoints 2/15, centroid 9/20
-static void aq_tri_moments(const mjtNum a[2], const mjtNum b[2], const mjtNum c[2], mjtNum M[10]) {
-  mjtNum area = 0.5 * fabs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
-  if (area == 0) return;
-  mjtNum px[7] = {a[0], b[0], c[0], 0.5 * (a[0] + b[0]), 0.5 * (b[0] + c[0]), 0.5 * (c[0] + a[0]),
-                  (a[0] + b[0] + c[0]) / 3};
-  mjtNum py[7] = {a[1], b[1], c[1], 0.5 * (a[1] + b[1]), 0.5 * (b[1] + c[1]), 0.5 * (c[1] + a[1]),
-                  (a[1] + b[1] + c[1]) / 3};
-  static const mjtNum w[7] = {1.0 / 20, 1.0 / 20, 1.0 / 20, 2.0 / 15, 2.0 / 15, 2.0 / 15, 9.0 / 20};
-  for (int k = 0; k < 7; k++) {
-    mjtNum s = px[k], t = py[k], wa = w[k] * area;
-    M[0] += wa;
-    M[1] += wa * s;
-    M[2] += wa * t;
-    M[3] += wa * s * s;
-    M[4] += wa * s * t;
-    M[5] += wa * t * t;
-    M[6] += wa * s * s * s;
-    M[7] += wa * s * s * t;
-    M[8] += wa * s * t * t;
-    M[9] += wa * t * t * t;
+// moments of a polygon (q vertices, either winding) into M (order 00 10 01 20 11 02 30 21 12 03):
+// the sum over its edges of the moments of the triangle (origin, P_i, P_i+1), from the exact
+// integrals of barycentric monomials, int l1^a l2^b dA = 2 A a! b! / (a + b + 2)!
+static void aq_polygon_moments(const mjtNum P[][2], int q, mjtNum M[10]) {
+  mjtNum S[10] = {0};
+  for (int i = 0; i < q; i++) {
+    mjtNum x0 = P[i][0], y0 = P[i][1];
+    mjtNum x1 = P[(i + 1) % q][0], y1 = P[(i + 1) % q][1];
+    mjtNum A = 0.5 * (x0 * y1 - x1 * y0);  // signed area of (origin, P_i, P_i+1)
+    mjtNum xx = x0 * x0 + x0 * x1 + x1 * x1, yy = y0 * y0 + y0 * y1 + y1 * y1;
+    S[0] += A;
+    S[1] += A * (x0 + x1) / 3;
+    S[2] += A * (y0 + y1) / 3;
+    S[3] += A * xx / 6;
+    S[4] += A * (2 * x0 * y0 + 2 * x1 * y1 + x0 * y1 + x1 * y0) / 12;
+    S[5] += A * yy / 6;
+    S[6] += A * (x0 + x1) * (x0 * x0 + x1 * x1) / 10;
+    S[7] += A * (x0 * x0 * (3 * y0 + y1) + 2 * x0 * x1 * (y0 + y1) + x1 * x1 * (y0 + 3 * y1)) / 30;
+    S[8] += A * (y0 * y0 * (3 * x0 + x1) + 2 * y0 * y1 * (x0 + x1) + y1 * y1 * (x0 + 3 * x1)) / 30;
+    S[9] += A * (y0 + y1) * (y0 * y0 + y1 * y1) / 10;
   }
+  mjtNum sign = S[0] < 0 ? -1 : 1;
+  for (int j = 0; j < 10; j++) M[j] = sign * S[j];
 }
 
-// moments of the part of convex polygon P (n <= 4 vertices) where f = al + b1 s + b2 t > 0
-static void aq_clipped_moments(const mjtNum P[][2], int n, mjtNum al, mjtNum b1, mjtNum b2,
-                               mjtNum M[10]) {
-  mjtNum Q[8][2];
+// the part of convex polygon P (n <= 4 vertices) where f = al + b1 s + b2 t >= 0, into Q
+static int aq_clip(const mjtNum P[][2], int n, mjtNum al, mjtNum b1, mjtNum b2, mjtNum Q[][2]) {
   int q = 0;
   for (int i = 0; i < n; i++) {
     const mjtNum* p = P[i];
@@ -193,31 +252,31 @@ static void aq_clipped_moments(const mjtNum P[][2], int n, mjtNum al, mjtNum b1,
       q++;
     }
   }
-  for (int i = 1; i + 1 < q; i++) aq_tri_moments(Q[0], Q[i], Q[i + 1], M);
+  return q;
 }
 
 //---------------------------------- face forces ---------------------------------------------------
 
-// Force and torque (about the face origin c) of the drag on one planar face.
-// u: velocity of the water relative... (body velocity minus wind) at c; b1 = w x e1, b2 = w x e2
-// are its rates of change along the face axes.  Adds into F, T.
+// Force and torque (about the face origin) of the drag on one planar face with axes e1 e2 n,
+// from the moments M of the pushing region. u: relative velocity at the face origin; b1 = w x e1,
+// b2 = w x e2 its rates along the face axes; f = al + be1 s + be2 t = u(s, t) . n.
 static void aq_face_wrench(int drag, mjtNum k, const mjtNum M[10], const mjtNum u[3],
                            const mjtNum b1[3], const mjtNum b2[3], const mjtNum e1[3],
                            const mjtNum e2[3], const mjtNum n[3], mjtNum al, mjtNum be1,
                            mjtNum be2, mjtNum F[3], mjtNum T[3]) {
   mjtNum tmp[3], c1[3], c2[3];
   if (drag == AQ_DRAG_PRESSURE) {
-    // integrals of f^2, s f^2, t f^2 with f = al + be1 s + be2 t
+    // integrals of f^2, s f^2, t f^2
     mjtNum a2 = al * al, ab1 = 2 * al * be1, ab2 = 2 * al * be2;
     mjtNum b11 = be1 * be1, b12 = 2 * be1 * be2, b22 = be2 * be2;
     mjtNum I0 = a2 * M[0] + ab1 * M[1] + ab2 * M[2] + b11 * M[3] + b12 * M[4] + b22 * M[5];
     mjtNum Is = a2 * M[1] + ab1 * M[3] + ab2 * M[4] + b11 * M[6] + b12 * M[7] + b22 * M[8];
     mjtNum It = a2 * M[2] + ab1 * M[4] + ab2 * M[5] + b11 * M[7] + b12 * M[8] + b22 * M[9];
-    mju_addToScl3(F, n, -k * I0);
-    mju_cross(c1, e1, n);
-    mju_cross(c2, e2, n);
-    mju_addToScl3(T, c1, -k * Is);
-    mju_addToScl3(T, c2, -k * It);
+    v_scl(F, n, -k * I0);
+    v_cross(c1, e1, n);
+    v_cross(c2, e2, n);
+    v_scl(T, c1, -k * Is);
+    v_addscl(T, c2, -k * It);
   } else {
     // integrals of f, s f, t f, s^2 f, s t f, t^2 f
     mjtNum L0 = al * M[0] + be1 * M[1] + be2 * M[2];
@@ -226,47 +285,47 @@ static void aq_face_wrench(int drag, mjtNum k, const mjtNum M[10], const mjtNum 
     mjtNum Lss = al * M[3] + be1 * M[6] + be2 * M[7];
     mjtNum Lst = al * M[4] + be1 * M[7] + be2 * M[8];
     mjtNum Ltt = al * M[5] + be1 * M[8] + be2 * M[9];
-    mju_addToScl3(F, u, -k * L0);
-    mju_addToScl3(F, b1, -k * Ls);
-    mju_addToScl3(F, b2, -k * Lt);
+    v_scl(F, u, -k * L0);
+    v_addscl(F, b1, -k * Ls);
+    v_addscl(F, b2, -k * Lt);
     // T = -k [ e1 x (Ls u + Lss b1 + Lst b2) + e2 x (Lt u + Lst b1 + Ltt b2) ]
-    mju_scl3(tmp, u, Ls);
-    mju_addToScl3(tmp, b1, Lss);
-    mju_addToScl3(tmp, b2, Lst);
-    mju_cross(c1, e1, tmp);
-    mju_scl3(tmp, u, Lt);
-    mju_addToScl3(tmp, b1, Lst);
-    mju_addToScl3(tmp, b2, Ltt);
-    mju_cross(c2, e2, tmp);
-    mju_addToScl3(T, c1, -k);
-    mju_addToScl3(T, c2, -k);
+    v_scl(tmp, u, Ls);
+    v_addscl(tmp, b1, Lss);
+    v_addscl(tmp, b2, Lst);
+    v_cross(c1, e1, tmp);
+    v_scl(tmp, u, Lt);
+    v_addscl(tmp, b1, Lst);
+    v_addscl(tmp, b2, Ltt);
+    v_cross(c2, e2, tmp);
+    v_scl(T, c1, -k);
+    v_addscl(T, c2, -k);
   }
 }
 
-// velocity relative to the water of the point p of body b
+// velocity relative to the water of the point p (world) of body b, world frame
 static void aq_point_velocity(const mjModel* m, const mjData* d, int b, const mjtNum p[3],
                               mjtNum u[3]) {
   const mjtNum* cvel = d->cvel + 6 * b;
   const mjtNum* com = d->subtree_com + 3 * m->body_rootid[b];
   mjtNum r[3] = {p[0] - com[0], p[1] - com[1], p[2] - com[2]};
-  mju_cross(u, cvel, r);
+  v_cross(u, cvel, r);
   u[0] += cvel[3] - m->opt.wind[0];
   u[1] += cvel[4] - m->opt.wind[1];
   u[2] += cvel[5] - m->opt.wind[2];
 }
 
-// drag on the face (origin c, axes e1 e2 n, polygon P in those axes) of a body with angular
-// velocity w; torque taken about the point ref
-static void aq_face(const aqWater* W, const mjModel* m, const mjData* d, int b, mjtNum k,
-                    const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3], const mjtNum n[3],
-                    const mjtNum P[][2], int np, int is_centered_rect, const mjtNum ref[3],
-                    mjtNum F[3], mjtNum T[3]) {
-  mjtNum u[3], b1[3], b2[3];
-  const mjtNum* w = d->cvel + 6 * b;
-  aq_point_velocity(m, d, b, c, u);
-  mju_cross(b1, w, e1);
-  mju_cross(b2, w, e2);
-  mjtNum al = mju_dot3(u, n), be1 = mju_dot3(b1, n), be2 = mju_dot3(b2, n);
+// Drag on one planar face, all in the geom frame: face origin c, axes e1 e2 n, polygon P (np
+// vertices) in (e1, e2); u, w: the relative velocity at the geom centre and the angular velocity.
+// Adds the force and the torque about the geom centre into F, T.
+static void aq_face(int drag, mjtNum k, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
+                    const mjtNum n[3], const mjtNum P[][2], int np, int centered_rect,
+                    const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]) {
+  mjtNum uf[3], b1[3], b2[3];
+  v_cross(uf, w, c);
+  v_add(uf, u);
+  v_cross(b1, w, e1);
+  v_cross(b2, w, e2);
+  mjtNum al = v_dot(uf, n), be1 = v_dot(b1, n), be2 = v_dot(b2, n);
 
   int npos = 0, nneg = 0;
   for (int i = 0; i < np; i++) {
@@ -276,30 +335,32 @@ static void aq_face(const aqWater* W, const mjModel* m, const mjData* d, int b, 
   }
   if (!npos) return;
 
-  mjtNum M[10] = {0};
-  if (!nneg && is_centered_rect) {
-    // whole rectangle [-a, a] x [-h, h]: odd moments vanish
+  mjtNum M[10];
+  if (!nneg && centered_rect) {
+    // the whole rectangle [-a, a] x [-h, h]: odd moments vanish
     mjtNum a = P[2][0], h = P[2][1], area = 4 * a * h;
+    memset(M, 0, sizeof(M));
     M[0] = area;
     M[3] = area * a * a / 3;
     M[5] = area * h * h / 3;
   } else if (!nneg) {
-    for (int i = 1; i + 1 < np; i++) aq_tri_moments(P[0], P[i], P[i + 1], M);
+    aq_polygon_moments(P, np, M);
   } else {
-    aq_clipped_moments(P, np, al, be1, be2, M);
+    mjtNum Q[8][2];
+    aq_polygon_moments((const mjtNum(*)[2])Q, aq_clip(P, np, al, be1, be2, Q), M);
   }
 
-  mjtNum Ff[3] = {0}, Tf[3] = {0}, r[3], rxF[3];
-  aq_face_wrench(W->cfg.drag, k, M, u, b1, b2, e1, e2, n, al, be1, be2, Ff, Tf);
-  mju_sub3(r, c, ref);
-  mju_cross(rxF, r, Ff);
-  mju_addTo3(F, Ff);
-  mju_addTo3(T, Tf);
-  mju_addTo3(T, rxF);
+  mjtNum Ff[3], Tf[3], cxF[3];
+  aq_face_wrench(drag, k, M, uf, b1, b2, e1, e2, n, al, be1, be2, Ff, Tf);
+  v_cross(cxF, c, Ff);
+  v_add(F, Ff);
+  v_add(T, Tf);
+  v_add(T, cxF);
 }
 
 //---------------------------------- per geom ------------------------------------------------------
 
+// adds the geom's buoyancy and drag into the body's force F and torque T about the point ref
 static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, const aqGeom* g,
                            const mjtNum ref[3], int gravity_on, mjtNum F[3], mjtNum T[3]) {
   const mjtNum* xpos = d->geom_xpos + 3 * g->geom;
@@ -311,51 +372,55 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
   // buoyancy at the centre of volume
   if (gravity_on && W->cfg.density > 0) {
     mjtNum cv[3], Fb[3];
-    mju_mulMatVec3(cv, R, g->cvol);
-    mju_addTo3(cv, xpos);
-    mju_scl3(Fb, m->opt.gravity, -W->cfg.density * g->volume);
-    mju_sub3(r, cv, ref);
-    mju_cross(tmp, r, Fb);
-    mju_addTo3(F, Fb);
-    mju_addTo3(T, tmp);
+    v_mat(cv, R, g->cvol);
+    v_add(cv, xpos);
+    v_scl(Fb, m->opt.gravity, -W->cfg.density * g->volume);
+    v_sub(r, cv, ref);
+    v_cross(tmp, r, Fb);
+    v_add(F, Fb);
+    v_add(T, tmp);
   }
   if (k == 0) return;
 
+  mjtNum u[3], Fg[3] = {0, 0, 0};
+  aq_point_velocity(m, d, g->body, xpos, u);
   if (g->type == mjGEOM_SPHERE) {
-    mjtNum u[3], Fd[3];
-    aq_point_velocity(m, d, g->body, xpos, u);
-    mju_scl3(Fd, u, -k * mjPI * size[0] * size[0] * mju_norm3(u));
-    mju_sub3(r, xpos, ref);
-    mju_cross(tmp, r, Fd);
-    mju_addTo3(F, Fd);
-    mju_addTo3(T, tmp);
-  } else if (g->type == mjGEOM_BOX) {
-    for (int ax = 0; ax < 3; ax++) {
-      int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
-      mjtNum e1[3] = {R[i1], R[3 + i1], R[6 + i1]};
-      mjtNum e2[3] = {R[i2], R[3 + i2], R[6 + i2]};
-      mjtNum a = size[i1], h = size[i2];
-      mjtNum P[4][2] = {{-a, -h}, {a, -h}, {a, h}, {-a, h}};
-      for (int sgn = -1; sgn <= 1; sgn += 2) {
-        mjtNum n[3] = {sgn * R[ax], sgn * R[3 + ax], sgn * R[6 + ax]};
-        mjtNum c[3];
-        mju_addScl3(c, xpos, n, size[ax]);
-        aq_face(W, m, d, g->body, k, c, e1, e2, n, (const mjtNum(*)[2])P, 4, 1, ref, F, T);
+    v_scl(Fg, u, -k * mjPI * size[0] * size[0] * v_norm(u));
+  } else {
+    // faces in the geom frame: rotate the velocities in once, the wrench out once
+    mjtNum ul[3], wl[3], Fl[3] = {0, 0, 0}, Tl[3] = {0, 0, 0}, Tg[3];
+    v_matT(ul, R, u);
+    v_matT(wl, R, d->cvel + 6 * g->body);
+    if (g->type == mjGEOM_BOX) {
+      static const mjtNum axis[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+      for (int ax = 0; ax < 3; ax++) {
+        int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
+        mjtNum a = size[i1], h = size[i2];
+        mjtNum P[4][2] = {{-a, -h}, {a, -h}, {a, h}, {-a, h}};
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          mjtNum n[3] = {0, 0, 0}, c[3] = {0, 0, 0};
+          n[ax] = sgn;
+          c[ax] = sgn * size[ax];
+          aq_face(W->cfg.drag, k, c, axis[i1], axis[i2], n, (const mjtNum(*)[2])P, 4, 1, ul, wl,
+                  Fl, Tl);
+        }
+      }
+    } else {
+      for (int j = 0; j < g->tri_num; j++) {
+        const aqTri* t = W->tri + g->tri_adr + j;
+        mjtNum P[3][2] = {{0, 0}, {t->p1x, 0}, {t->p2x, t->p2y}};
+        aq_face(W->cfg.drag, k, t->v0, t->e1, t->e2, t->n, (const mjtNum(*)[2])P, 3, 0, ul, wl,
+                Fl, Tl);
       }
     }
-  } else {
-    for (int j = 0; j < g->tri_num; j++) {
-      const aqTri* t = W->tri + g->tri_adr + j;
-      mjtNum c[3], e1[3], e2[3], n[3];
-      mju_mulMatVec3(c, R, t->v0);
-      mju_addTo3(c, xpos);
-      mju_mulMatVec3(e1, R, t->e1);
-      mju_mulMatVec3(e2, R, t->e2);
-      mju_mulMatVec3(n, R, t->n);
-      mjtNum P[3][2] = {{0, 0}, {t->p1x, 0}, {t->p2x, t->p2y}};
-      aq_face(W, m, d, g->body, k, c, e1, e2, n, (const mjtNum(*)[2])P, 3, 0, ref, F, T);
-    }
+    v_mat(Fg, R, Fl);
+    v_mat(Tg, R, Tl);
+    v_add(T, Tg);
   }
+  v_sub(r, xpos, ref);
+  v_cross(tmp, r, Fg);
+  v_add(F, Fg);
+  v_add(T, tmp);
 }
 
 //---------------------------------- meshes --------------------------------------------------------
@@ -372,15 +437,15 @@ static void aq_mesh_setup(const mjModel* m, int mesh, aqGeom* g, aqTri* tri) {
     for (int i = 0; i < 3; i++)
       for (int j = 0; j < 3; j++) p[i][j] = vert[3 * face[3 * f + i] + j];
     mjtNum cr[3];
-    mju_cross(cr, p[1], p[2]);
-    mjtNum v6 = mju_dot3(p[0], cr);  // 6 x signed volume of the tetrahedron (0, p0, p1, p2)
+    v_cross(cr, p[1], p[2]);
+    mjtNum v6 = v_dot(p[0], cr);  // 6 x signed volume of the tetrahedron (0, p0, p1, p2)
     vol += v6 / 6;
     for (int j = 0; j < 3; j++) cen[j] += v6 / 24 * (p[0][j] + p[1][j] + p[2][j]);
   }
   int flip = vol < 0;
-  if (vol != 0) mju_scl3(cen, cen, 1 / vol);
+  if (vol != 0) v_scl(cen, cen, 1 / vol);
   g->volume = fabs(vol);
-  mju_copy3(g->cvol, cen);
+  v_copy(g->cvol, cen);
 
   for (int f = 0; f < nface; f++) {
     mjtNum p[3][3], d1[3], d2[3];
@@ -388,22 +453,22 @@ static void aq_mesh_setup(const mjModel* m, int mesh, aqGeom* g, aqTri* tri) {
     for (int i = 0; i < 3; i++)
       for (int j = 0; j < 3; j++) p[i][j] = vert[3 * face[3 * f + order[i]] + j];
     aqTri* t = tri + f;
-    mju_copy3(t->v0, p[0]);
-    mju_sub3(d1, p[1], p[0]);
-    mju_sub3(d2, p[2], p[0]);
-    mjtNum len = mju_norm3(d1);
-    mju_cross(t->n, d1, d2);
-    mjtNum nn = mju_norm3(t->n);
+    v_copy(t->v0, p[0]);
+    v_sub(d1, p[1], p[0]);
+    v_sub(d2, p[2], p[0]);
+    mjtNum len = v_norm(d1);
+    v_cross(t->n, d1, d2);
+    mjtNum nn = v_norm(t->n);
     if (len == 0 || nn == 0) {  // degenerate triangle: zero area, no force
       memset(t, 0, sizeof(*t));
       continue;
     }
-    mju_scl3(t->n, t->n, 1 / nn);
-    mju_scl3(t->e1, d1, 1 / len);
-    mju_cross(t->e2, t->n, t->e1);
+    v_scl(t->n, t->n, 1 / nn);
+    v_scl(t->e1, d1, 1 / len);
+    v_cross(t->e2, t->n, t->e1);
     t->p1x = len;
-    t->p2x = mju_dot3(d2, t->e1);
-    t->p2y = mju_dot3(d2, t->e2);
+    t->p2x = v_dot(d2, t->e1);
+    t->p2y = v_dot(d2, t->e2);
   }
 }
 

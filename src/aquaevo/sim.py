@@ -1,0 +1,55 @@
+"""Physics settings shared by every simulation: the control step, its physics substeps, the
+integrator.
+
+The paper steps its world at 1/60 s. Quadratic drag is explicit in MuJoCo (its implicit integrators
+do not differentiate plugin forces), and on thin, light plates one step of 1/60 s is unstable: see
+``docs/water.md`` for the measured limits. A control step is therefore split into ``substeps``
+physics steps of ``control_dt / substeps``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    control_dt: float = 1.0 / 60.0  # s, one step of the paper (one controller update)
+    substeps: int = 8  # physics steps per control step
+    integrator: str = "implicitfast"  # one of INTEGRATORS
+
+    def __post_init__(self) -> None:
+        if isinstance(self.control_dt, bool) or not isinstance(self.control_dt, int | float) or \
+                not 0 < self.control_dt < 1:
+            raise ValueError(f"physics.control_dt must be a number of seconds in (0, 1), got "
+                             f"{self.control_dt!r}")
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or \
+                self.substeps < 1:
+            raise ValueError(f"physics.substeps must be an integer >= 1, got {self.substeps!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"physics.integrator must be one of {', '.join(INTEGRATORS)}, got "
+                             f"{self.integrator!r}")
+
+    @property
+    def timestep(self) -> float:
+        """The physics timestep (s)."""
+        return self.control_dt / self.substeps
+
+    def apply(self, spec: mujoco.MjSpec | mujoco.MjModel) -> None:
+        """Set the timestep and integrator of a spec or a compiled model (in place)."""
+        option = spec.option if isinstance(spec, mujoco.MjSpec) else spec.opt
+        option.timestep = self.timestep
+        option.integrator = integrator_enum(self.integrator)
+
+
+def integrator_enum(name: str) -> mujoco.mjtIntegrator:
+    return {
+        "euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    }[name]
