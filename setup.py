@@ -22,15 +22,19 @@ class build_plugin(build_ext):
         return []
 
 
-water = Extension(
-    "aquaevo.water._plugin",
-    sources=["src/aquaevo/water/plugin.c"],
-    include_dirs=[str(MUJOCO_DIR / "include")],
-    # IEEE arithmetic as written: no -ffast-math; -fexceptions so that mju_error, which the Python
-    # bindings turn into a C++ exception, can unwind through our frames.
-    extra_compile_args=["-O2", "-std=c11", "-fexceptions", "-fno-fast-math", "-Wall", "-Wextra",
-                        "-Wno-unused-parameter"],
-    extra_link_args=[str(LIBMUJOCO), "-Wl,-rpath,$ORIGIN/../../mujoco"],
-)
 
-setup(ext_modules=[water], cmdclass={"build_ext": build_plugin})
+def plugin(name: str) -> Extension:
+    return Extension(
+        f"aquaevo.{name}._plugin",
+        sources=[f"src/aquaevo/{name}/plugin.c"],
+        include_dirs=[str(MUJOCO_DIR / "include")],
+        # IEEE arithmetic as written (no -ffast-math: results must equal the NumPy twins and be
+        # reproducible); -fexceptions so that mju_error, which the Python bindings turn into a C++
+        # exception, can unwind through our frames.
+        extra_compile_args=["-O3", "-std=c11", "-fexceptions", "-fno-fast-math", "-ffp-contract=off",
+                            "-Wall", "-Wextra", "-Wno-unused-parameter"],
+        extra_link_args=[str(LIBMUJOCO), "-Wl,-rpath,$ORIGIN/../../mujoco"],
+    )
+
+
+setup(ext_modules=[plugin("water"), plugin("brain")], cmdclass={"build_ext": build_plugin})

@@ -46,7 +46,7 @@ def flatfish_like(medium: str) -> mujoco.MjModel:
             body.add_freejoint()
         else:
             body.add_joint(name=f"j{i}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
-                           pos=[hx, 0, 0], range=[-1.05, 1.05])
+                           pos=[hx, 0, 0], range=[-60, 60])  # degrees
         geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz], density=RHO)
         bodies_geoms = [(body, geom)]
         if i == 0:

@@ -38,14 +38,16 @@ def test_cli_json_schema_and_exit_code():
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     doc = json.loads(out.stdout)
-    assert doc["passed"] is True and len(doc["checks"]) == len(all_checks())
+    assert doc["passed"] is True and len(doc["checks"]) > len(all_checks())
+    names = {c["name"] for c in doc["checks"]}
+    assert "creature_random_median_fitness_change_at_half_dt" in names
     for check in doc["checks"]:
         assert {"name", "expected", "measured", "rel_error", "passed"} <= set(check)
         assert check["passed"] is True
 
 
 def test_summary_fails_when_one_check_fails():
-    checks = run_checks()
+    checks = run_checks(creature=False)
     broken = [*checks[:-1], replace(checks[-1], passed=False)]
     assert summary(checks)["passed"] is True and summary(broken)["passed"] is False
 

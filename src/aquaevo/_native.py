@@ -10,20 +10,24 @@ import mujoco
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
-def plugin_library_path() -> Path:
-    """Path of the compiled ``aquaevo.water`` plugin library (built by the package's own build)."""
-    found = sorted((_PACKAGE_DIR / "water").glob("_plugin*.so"))
+PLUGINS = ("water", "brain")  # aquaevo.water, aquaevo.brain
+
+
+def plugin_library_path(name: str = "water") -> Path:
+    """Path of the compiled ``aquaevo.<name>`` plugin library (built by the package's build)."""
+    found = sorted((_PACKAGE_DIR / name).glob("_plugin*.so"))
     if not found:
         raise ImportError(
-            f"aquaevo's native plugin is not built: no _plugin*.so in {_PACKAGE_DIR / 'water'}. "
+            f"aquaevo's native plugin is not built: no _plugin*.so in {_PACKAGE_DIR / name}. "
             "Install the package with pip (pip install . or pip install -e .), or run `make setup`."
         )
     return found[0]
 
 
 @functools.cache
-def load_plugins() -> Path:
-    """Register the ``aquaevo.water`` plugin with MuJoCo (idempotent); returns the library path."""
-    path = plugin_library_path()
-    mujoco.mj_loadPluginLibrary(str(path))
-    return path
+def load_plugins() -> tuple[Path, ...]:
+    """Register aquaevo's MuJoCo plugins (idempotent); returns the library paths."""
+    paths = tuple(plugin_library_path(name) for name in PLUGINS)
+    for path in paths:
+        mujoco.mj_loadPluginLibrary(str(path))
+    return paths

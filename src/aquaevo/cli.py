@@ -19,6 +19,24 @@ def _validate(args: argparse.Namespace) -> int:
     return 0 if doc["passed"] else 1
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from aquaevo.bench import format_bench, run_bench
+
+    result = run_bench(threads=args.threads, repeats=args.repeats)
+    print(json.dumps(result, indent=2) if args.json else format_bench(result))
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="aquaevo",
@@ -31,6 +49,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="run closed-form physics checks through MuJoCo")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=_validate)
+    p = sub.add_parser("bench", help="measure simulation throughput (ratios taken in one run)")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--threads", type=_positive_int, default=None,
+                   help="threads for the population batch (default: all cores)")
+    p.add_argument("--repeats", type=_positive_int, default=3,
+                   help="timed repeats of each measurement; the best is kept (default 3)")
+    p.set_defaults(func=_bench)
     return parser
 
 

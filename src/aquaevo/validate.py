@@ -6,9 +6,16 @@ from aquaevo.water.checks import Check, all_checks
 from aquaevo.water.config import WaterConfig
 
 
-def run_checks(water: WaterConfig | None = None) -> list[Check]:
-    """Run every check and return the results."""
-    return [thunk() for thunk in all_checks(water)]
+def run_checks(water: WaterConfig | None = None, *, creature: bool = True) -> list[Check]:
+    """Run every check (the water's closed forms, then the creature's) and return the results."""
+    checks = [thunk() for thunk in all_checks(water)]
+    if creature:
+        from aquaevo.task.world import EpisodeSettings
+        from aquaevo.validate_creature import creature_checks, random_genomes
+
+        settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
+        checks += creature_checks(random_genomes(settings), settings)
+    return checks
 
 
 def summary(checks: list[Check]) -> dict:

@@ -358,6 +358,44 @@ static void aq_face(int drag, mjtNum k, const mjtNum c[3], const mjtNum e1[3], c
   v_add(T, cxF);
 }
 
+// The pressure reading on a box, specialised to its own frame (the default and hot path; the
+// general aq_face gives the same numbers, which the tests check through the NumPy twin). Face
+// (ax, sgn): n = sgn e_ax, centre c = sgn size[ax] e_ax, axes e_i1, e_i2 with (ax, i1, i2) cyclic.
+// Then u.n = sgn ul[ax] - sgn w[i2] s + sgn w[i1] t, the force is along n (through c, so no c x F
+// term), and the torque about c is k sgn (Is e_i2 - It e_i1).
+static void aq_box_pressure(mjtNum k, const mjtNum size[3], const mjtNum ul[3],
+                            const mjtNum wl[3], mjtNum F[3], mjtNum T[3]) {
+  for (int ax = 0; ax < 3; ax++) {
+    const int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
+    const mjtNum a = size[i1], h = size[i2];
+    const mjtNum spread = fabs(wl[i2]) * a + fabs(wl[i1]) * h;  // max |f - al| on the face
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      const mjtNum al = sgn * ul[ax], be1 = -sgn * wl[i2], be2 = sgn * wl[i1];
+      if (al + spread <= 0) continue;  // no point of the face moves into the water
+      mjtNum M[10];
+      if (al - spread >= 0) {  // the whole face pushes: odd moments of the rectangle vanish
+        const mjtNum area = 4 * a * h;
+        memset(M, 0, sizeof(M));
+        M[0] = area;
+        M[3] = area * a * a / 3;
+        M[5] = area * h * h / 3;
+      } else {
+        const mjtNum P[4][2] = {{-a, -h}, {a, -h}, {a, h}, {-a, h}};
+        mjtNum Q[8][2];
+        aq_polygon_moments((const mjtNum(*)[2])Q, aq_clip(P, 4, al, be1, be2, Q), M);
+      }
+      const mjtNum a2 = al * al, ab1 = 2 * al * be1, ab2 = 2 * al * be2;
+      const mjtNum b11 = be1 * be1, b12 = 2 * be1 * be2, b22 = be2 * be2;
+      const mjtNum I0 = a2 * M[0] + ab1 * M[1] + ab2 * M[2] + b11 * M[3] + b12 * M[4] + b22 * M[5];
+      const mjtNum Is = a2 * M[1] + ab1 * M[3] + ab2 * M[4] + b11 * M[6] + b12 * M[7] + b22 * M[8];
+      const mjtNum It = a2 * M[2] + ab1 * M[4] + ab2 * M[5] + b11 * M[7] + b12 * M[8] + b22 * M[9];
+      F[ax] -= k * sgn * I0;
+      T[i2] += k * sgn * Is;
+      T[i1] -= k * sgn * It;
+    }
+  }
+}
+
 //---------------------------------- per geom ------------------------------------------------------
 
 // adds the geom's buoyancy and drag into the body's force F and torque T about the point ref
@@ -391,7 +429,9 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
     mjtNum ul[3], wl[3], Fl[3] = {0, 0, 0}, Tl[3] = {0, 0, 0}, Tg[3];
     v_matT(ul, R, u);
     v_matT(wl, R, d->cvel + 6 * g->body);
-    if (g->type == mjGEOM_BOX) {
+    if (g->type == mjGEOM_BOX && W->cfg.drag == AQ_DRAG_PRESSURE) {
+      aq_box_pressure(k, size, ul, wl, Fl, Tl);
+    } else if (g->type == mjGEOM_BOX) {
       static const mjtNum axis[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
       for (int ax = 0; ax < 3; ax++) {
         int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;

@@ -1,0 +1,180 @@
+"""``aquaevo bench``: side-by-side throughput of the simulation, in one run, on one motion.
+
+One closed-loop episode of a genome drawn from the GA's initial distribution is recorded (its
+actuator commands at every physics step); then, on one thread, the same commands are replayed
+natively (``mujoco.rollout``) in the world without water (bare), with the water plugin, and with
+MuJoCo's built-in ellipsoid fluid model plus ``gravcomp`` standing in for buoyancy; and the episode
+is run closed-loop (water + brain plugin). Then a population is evaluated on all threads.
+Machines are noisy: the ratios, taken in one run, are the figures to compare.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from aquaevo.evaluate import Evaluator
+from aquaevo.task.world import EpisodeSettings, build_spec, build_world
+
+# the keys of `aquaevo bench --json` (a contract)
+KEYS = (
+    "bare_steps_per_s", "water_steps_per_s", "builtin_fluid_steps_per_s",
+    "closed_loop_steps_per_s", "ratio_closed_loop_to_bare", "episodes_per_s", "threads",
+    "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s",
+)
+
+
+def initial_genome(size: int, n_act: int, rng: np.random.Generator, sigma: float = 0.5
+                   ) -> np.ndarray:
+    """A genome from the GA's initial distribution: weights N(0, sigma^2), phases U[0, 2 pi)."""
+    genome = rng.normal(0.0, sigma, size)
+    genome[-n_act:] = rng.uniform(0.0, 2 * np.pi, n_act)
+    return genome
+
+
+def _builtin_fluid_model(settings: EpisodeSettings) -> mujoco.MjModel:
+    spec = build_spec(settings, brain=False, water=False)
+    spec.option.density = settings.water.density
+    spec.option.viscosity = 0.0
+    for body in spec.bodies:
+        if body.name.startswith("seg"):
+            body.gravcomp = 1.0
+    for geom in spec.geoms:
+        if geom.name.startswith(("box", "eye")):
+            geom.fluid_ellipsoid = 1.0
+    return spec.compile()
+
+
+def record_commands(settings: EpisodeSettings, genome: np.ndarray) -> np.ndarray:
+    """The actuator commands (nstep, nu) of one closed-loop episode, one row per physics step."""
+    world = build_world(settings)
+    model, data = world.model, mujoco.MjData(world.model)
+    data.userdata[:] = genome
+    nstep = settings.task.steps * settings.physics.substeps
+    ctrl = np.empty((nstep, model.nu))
+    for i in range(nstep):
+        mujoco.mj_forward(model, data)  # sets ctrl at control steps (idempotent)
+        ctrl[i] = data.ctrl
+        mujoco.mj_step(model, data)
+    return ctrl
+
+
+def _rate(model: mujoco.MjModel, nstep: int, control: np.ndarray | None, repeats: int,
+          genome: np.ndarray | None = None) -> float:
+    data = mujoco.MjData(model)
+    if genome is not None:
+        data.userdata[:] = genome
+    full = np.empty((1, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    # rollout's initial state is FULLPHYSICS; userdata (the genome) stays in data
+    mujoco.mj_getState(model, data, full[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        if control is None:
+            rollout.rollout(model, data, full, nstep=nstep)
+        else:
+            rollout.rollout(model, data, full, control[None])
+        best = min(best, time.perf_counter() - start)
+    return nstep / best
+
+
+def gymnasium_swimmer_steps_per_s(steps: int = 3000) -> float | None:
+    """Physics steps/s of Gymnasium's Swimmer-v5 under random actions (None without gymnasium)."""
+    try:
+        import gymnasium as gym
+    except ImportError:
+        return None
+    env = gym.make("Swimmer-v5")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    frame_skip = env.unwrapped.frame_skip
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    rate = steps * frame_skip / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def paper_episodes(generations: int = 500, population: int = 20, elite: int = 5) -> int:
+    """Episodes a run evaluates when unchanged elites keep their fitness: the whole first
+    population, then the population less the elite every later generation."""
+    return population + (generations - 1) * (population - elite)
+
+
+def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = None,
+              repeats: int = 3, seed: int = 0, population: int = 20) -> dict:
+    settings = settings or EpisodeSettings()
+    rng = np.random.default_rng(seed)
+    layout = settings.layout
+    genome = initial_genome(layout.size, layout.n_act, rng)
+    control = record_commands(settings, genome)
+    nstep = len(control)
+    models = {
+        "bare": build_spec(settings, brain=False, water=False).compile(),
+        "water": build_spec(settings, brain=False).compile(),
+        "builtin": _builtin_fluid_model(settings),
+        "closed": build_world(settings).model,
+    }
+    rates = dict.fromkeys(models, 0.0)
+    for _ in range(repeats):  # interleaved, so that machine noise hits every medium alike
+        for name, model in models.items():
+            if name == "closed":
+                r = _rate(model, nstep, None, 1, genome)
+            else:
+                r = _rate(model, nstep, control, 1)
+            rates[name] = max(rates[name], r)
+
+    threads = threads or os.cpu_count() or 1
+    evaluator = Evaluator(settings, threads=threads)
+    genomes = np.stack([initial_genome(layout.size, layout.n_act, rng) for _ in range(population)])
+    evaluator.evaluate(genomes[:threads], reuse=False)  # warm-up: batch and thread pool
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        evaluator.evaluate(genomes, reuse=False)
+        best = min(best, time.perf_counter() - start)
+    episodes_per_s = population / best
+    return {
+        "bare_steps_per_s": rates["bare"],
+        "water_steps_per_s": rates["water"],
+        "builtin_fluid_steps_per_s": rates["builtin"],
+        "closed_loop_steps_per_s": rates["closed"],
+        "ratio_closed_loop_to_bare": rates["closed"] / rates["bare"],
+        "episodes_per_s": episodes_per_s,
+        "threads": threads,
+        "paper_experiment_seconds_estimate": paper_episodes() / episodes_per_s,
+        "gymnasium_swimmer_steps_per_s": gymnasium_swimmer_steps_per_s(),
+        "timestep_s": settings.physics.timestep,
+        "steps_per_episode": nstep,
+    }
+
+
+def format_bench(r: dict) -> str:
+    def rate(key):
+        return "n/a (install the dev extras)" if r[key] is None else f"{r[key]:>12,.0f}"
+
+    lines = [
+        f"physics steps/s, one thread, {r['steps_per_episode']} steps of {r['timestep_s']:.6f} s, "
+        "one recorded motion:",
+        f"  bare (commands replayed, no water)     {rate('bare_steps_per_s')}",
+        f"  water plugin (replayed)                {rate('water_steps_per_s')}",
+        f"  MuJoCo ellipsoid fluid + gravcomp      {rate('builtin_fluid_steps_per_s')}",
+        f"  closed loop (water + brain plugin)     {rate('closed_loop_steps_per_s')}",
+        f"  ratio closed loop / bare               {r['ratio_closed_loop_to_bare']:>12.2f}",
+        f"  ratio water / built-in fluid           "
+        f"{r['water_steps_per_s'] / r['builtin_fluid_steps_per_s']:>12.2f}",
+        f"population batch on {r['threads']} threads: {r['episodes_per_s']:.1f} episodes/s",
+        f"paper's experiment ({paper_episodes()} episodes): about "
+        f"{r['paper_experiment_seconds_estimate']:.0f} s",
+        f"peer: Gymnasium Swimmer-v5, random actions: {rate('gymnasium_swimmer_steps_per_s')} "
+        "physics steps/s",
+    ]
+    return "\n".join(lines)
+

@@ -1,0 +1,99 @@
+"""Settings of the controller and the layout of its genome (a flat float64 vector)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+PLUGIN_NAME = "aquaevo.brain"
+
+
+@dataclass(frozen=True)
+class BrainConfig:
+    """The network and its oscillator outputs (paper section 3, eq. 3; ranges are ours).
+
+    Each actuator i gets ``R_i = r_max (o + 1) / 2`` and ``Omega_i = omega_max (o' + 1) / 2``
+    (rad/s) from two tanh outputs o, o'; its target joint speed is ``R_i sin(phase_i + phi_i)``.
+    """
+
+    r_max: float = 12.0  # rad/s, largest oscillation amplitude of the target joint speed
+    omega_max: float = 4.0 * math.pi  # rad/s, largest oscillator frequency (2 Hz)
+    hidden: int | None = None  # hidden units; None: twice the inputs (the paper's 58)
+    biases: bool = False  # the paper evolves weights only; biases are our switchable addition
+    max_speed: float = 1000.0  # any |qvel| beyond this (m/s or rad/s) flags divergence
+
+    def __post_init__(self) -> None:
+        for name in ("r_max", "omega_max", "max_speed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+                    or v <= 0:
+                raise ValueError(f"brain.{name} must be a finite number > 0, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        if self.hidden is not None and (isinstance(self.hidden, bool) or
+                                        not isinstance(self.hidden, int) or
+                                        not 1 <= self.hidden <= 1024):
+            raise ValueError(f"brain.hidden must be an integer in [1, 1024] or unset, got "
+                             f"{self.hidden!r}")
+        if not isinstance(self.biases, bool):
+            raise ValueError(f"brain.biases must be true or false, got {self.biases!r}")
+
+    def layout(self, n_actuators: int, n_sensors: int) -> GenomeLayout:
+        n_in = 7 * n_actuators + 4 * n_sensors
+        return GenomeLayout(n_in, self.hidden or 2 * n_in, 2 * n_actuators, n_actuators,
+                            self.biases)
+
+    def plugin_config(self, *, sensors: list[str], light, substeps: int) -> dict[str, str]:
+        cfg = {
+            "sensors": " ".join(sensors),
+            "light": " ".join(repr(float(v)) for v in light),
+            "substeps": str(int(substeps)),
+            "r_max": repr(self.r_max),
+            "omega_max": repr(self.omega_max),
+            "biases": "1" if self.biases else "0",
+            "max_speed": repr(self.max_speed),
+        }
+        if self.hidden is not None:
+            cfg["hidden"] = str(self.hidden)
+        return cfg
+
+
+@dataclass(frozen=True)
+class GenomeLayout:
+    """Where each parameter sits in the flat genome: ``[W1, b1?, W2, b2?, phi]``.
+
+    W1 is (n_in, n_hidden) and W2 (n_hidden, n_out), row-major: ``hidden = tanh(x @ W1 + b1)``.
+    """
+
+    n_in: int
+    n_hidden: int
+    n_out: int
+    n_act: int
+    biases: bool
+
+    @property
+    def size(self) -> int:
+        extra = self.n_hidden + self.n_out if self.biases else 0
+        return self.n_in * self.n_hidden + self.n_hidden * self.n_out + self.n_act + extra
+
+    def unpack(self, genome: np.ndarray) -> dict[str, np.ndarray]:
+        """Views of W1 (n_in, n_hidden), b1, W2 (n_hidden, n_out), b2, phi (n_act)."""
+        genome = np.asarray(genome, dtype=np.float64)
+        if genome.shape != (self.size,):
+            raise ValueError(f"a genome must be a flat vector of {self.size} floats, got shape "
+                             f"{genome.shape}")
+        i = 0
+
+        def take(n, shape=None):
+            nonlocal i
+            part = genome[i : i + n]
+            i += n
+            return part.reshape(shape) if shape else part
+
+        w1 = take(self.n_in * self.n_hidden, (self.n_in, self.n_hidden))
+        b1 = take(self.n_hidden) if self.biases else np.zeros(self.n_hidden)
+        w2 = take(self.n_hidden * self.n_out, (self.n_hidden, self.n_out))
+        b2 = take(self.n_out) if self.biases else np.zeros(self.n_out)
+        phi = take(self.n_act)
+        return {"W1": w1, "b1": b1, "W2": w2, "b2": b2, "phi": phi}

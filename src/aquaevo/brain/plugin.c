@@ -1,0 +1,369 @@
+// aquaevo.brain: the paper's neural controller as a MuJoCo engine plugin (Nakamura et al. 2009,
+// section 3, table 1, eq. 3), plus the task's accumulated fitness (eq. 4).
+//
+// Every `substeps` physics steps (one control step, 1/60 s by default) it reads the creature's
+// state, evaluates a 3-layer feed-forward network whose parameters are the simulation's own
+// mjData.userdata (so that a batch of simulations of one model can hold a population), and sets
+// each actuator's control (a velocity servo's target joint speed):
+//   inputs (n_in = 7 n_act + 4 n_sensor): per actuator the relative rotation vector (3) and
+//     relative angular velocity (3) of the two bodies its joint joins (child rest frame); per
+//     actuator its initial phase phi_i; per sensor sin/cos of theta_alpha and theta_beta
+//   hidden = tanh(x W1 [+ b1]),  out = tanh(hidden W2 [+ b2])        (W1: n_in x n_hidden)
+//   R_i = r_max (out_2i + 1) / 2,  Omega_i = omega_max (out_2i+1 + 1) / 2
+//   target_i = R_i sin(phase_i + phi_i),  then phase_i += Omega_i * control_dt
+// and adds sum_j |light - sensor_j| to the fitness.  Genome layout (userdata):
+//   [W1 (n_in*n_hidden, row-major), b1 (n_hidden, if biases), W2 (n_hidden*n_out), b2 (n_out, if
+//    biases), phi (n_act)]
+//
+// All per-episode state lives in plugin_state, so that mujoco.batch (whose simulations share
+// plugin_data) and mj_getState/mj_setState see it.  A control step computes "pending" values from
+// "committed" ones and advance() commits them, so extra mj_forward calls (a renderer's, RK4's
+// stages) never change the episode.
+//
+// plugin_state layout (doubles), n = n_act:
+//   0 step        physics steps taken since reset
+//   1 time0       d->time at the start of the current step (RK4 stages run at other times)
+//   2 fitness     committed sum of sensor distances over past control steps
+//   3 diverged    committed flag (1: state was not finite or too fast at some control step)
+//   4 fitness_p   pending: fitness including the current control step
+//   5 diverged_p  pending flag
+//   6 ticks       number of control steps evaluated (pending)
+//   7 .. 7+n      committed phases;   7+n .. 7+2n pending phases
+//   7+2n ..       R (n), Omega (n), target (n) of the current control step
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+#define AB_NAME "aquaevo.brain"
+#define AB_MAX_ACT 16
+#define AB_MAX_SENSOR 8
+#define AB_MAX_IN (7 * AB_MAX_ACT + 4 * AB_MAX_SENSOR)
+#define AB_MAX_HIDDEN 1024
+#define AB_MAX_OUT (2 * AB_MAX_ACT)
+
+enum {
+  S_STEP = 0, S_TIME0, S_FIT, S_DIV, S_FIT_P, S_DIV_P, S_TICKS, S_PHASE
+};
+
+static const char* const ab_attributes[] = {
+  "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
+};
+#define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
+
+typedef struct {
+  int nact, nsensor, nin, nhidden, nout, biases, substeps;
+  int nparam;
+  mjtNum light[3], r_max, omega_max, max_speed;
+  int act_dof[AB_MAX_ACT];      // the actuated hinge's dof
+  int act_child[AB_MAX_ACT];    // body the joint moves
+  int act_parent[AB_MAX_ACT];   // its parent body
+  int sensor_site[AB_MAX_SENSOR];
+} abConfig;
+
+//---------------------------------- configuration -------------------------------------------------
+
+static const char* ab_str(const mjModel* m, int instance, const char* key) {
+  const char* s = mj_getPluginConfig(m, instance, key);
+  if (!s) return NULL;
+  while (*s == ' ' || *s == '\t') s++;
+  return *s ? s : NULL;
+}
+
+static mjtNum ab_number(const mjModel* m, int instance, const char* key, mjtNum dflt, mjtNum lo) {
+  const char* s = ab_str(m, instance, key);
+  if (!s) return dflt;
+  char* end = NULL;
+  double x = strtod(s, &end);
+  while (end && (*end == ' ' || *end == '\t')) end++;
+  if (end == s || (end && *end) || !isfinite(x) || x < lo) {
+    mju_error("%s: config key '%s' must be a finite number >= %g, got '%s'", AB_NAME, key, lo, s);
+  }
+  return x;
+}
+
+static int ab_integer(const mjModel* m, int instance, const char* key, int dflt, int lo, int hi) {
+  mjtNum x = ab_number(m, instance, key, dflt, lo);
+  if (x != floor(x) || x > hi) {
+    mju_error("%s: config key '%s' must be an integer in [%d, %d], got '%s'", AB_NAME, key, lo, hi,
+              ab_str(m, instance, key));
+  }
+  return (int)x;
+}
+
+// with_actuators: also resolve the actuators' joints (not yet compiled when nstate runs)
+static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with_actuators) {
+  memset(c, 0, sizeof(*c));
+
+  // actuators: every actuator of the model, in order, each on a hinge joint
+  c->nact = (int)m->nu;
+  if (c->nact < 1 || c->nact > AB_MAX_ACT) {
+    mju_error("%s: the model must have 1 to %d actuators (one per hinge the brain drives), has %d",
+              AB_NAME, AB_MAX_ACT, c->nact);
+  }
+  for (int i = 0; with_actuators && i < c->nact; i++) {
+    int jnt = m->actuator_trnid[2 * i];
+    if (m->actuator_trntype[i] != mjTRN_JOINT || jnt < 0 || m->jnt_type[jnt] != mjJNT_HINGE) {
+      const char* name = mj_id2name(m, mjOBJ_ACTUATOR, i);
+      mju_error("%s: actuator '%s' (id %d) must act on a hinge joint", AB_NAME,
+                name ? name : "(unnamed)", i);
+    }
+    c->act_dof[i] = m->jnt_dofadr[jnt];
+    c->act_child[i] = m->jnt_bodyid[jnt];
+    c->act_parent[i] = m->body_parentid[c->act_child[i]];
+  }
+
+  // sensors: site names
+  const char* s = ab_str(m, instance, "sensors");
+  if (!s) mju_error("%s: config key 'sensors' (space-separated site names) is required", AB_NAME);
+  while (*s) {
+    char name[256];
+    int len = 0;
+    while (s[len] && s[len] != ' ' && s[len] != '\t' && s[len] != ',') len++;
+    if (len >= (int)sizeof(name)) len = sizeof(name) - 1;
+    memcpy(name, s, len);
+    name[len] = 0;
+    int id = mj_name2id(m, mjOBJ_SITE, name);
+    if (id < 0) {
+      mju_error("%s: config key 'sensors' names site '%s', which the model does not have",
+                AB_NAME, name);
+    }
+    if (c->nsensor == AB_MAX_SENSOR) mju_error("%s: at most %d sensors", AB_NAME, AB_MAX_SENSOR);
+    c->sensor_site[c->nsensor++] = id;
+    s += len;
+    while (*s == ' ' || *s == '\t' || *s == ',') s++;
+  }
+
+  // light position
+  const char* l = ab_str(m, instance, "light");
+  c->light[0] = 5.5;
+  c->light[1] = 5.0;
+  c->light[2] = 0.0;
+  if (l) {
+    char* end = NULL;
+    const char* p = l;
+    for (int k = 0; k < 3; k++) {
+      c->light[k] = strtod(p, &end);
+      if (end == p || !isfinite(c->light[k])) {
+        mju_error("%s: config key 'light' must be three numbers (x y z, m), got '%s'", AB_NAME, l);
+      }
+      p = end;
+    }
+    while (*p == ' ' || *p == '\t') p++;
+    if (*p) mju_error("%s: config key 'light' must be three numbers (x y z, m), got '%s'", AB_NAME, l);
+  }
+
+  c->substeps = ab_integer(m, instance, "substeps", 8, 1, 1000000);
+  c->r_max = ab_number(m, instance, "r_max", 12.0, 0);
+  c->omega_max = ab_number(m, instance, "omega_max", 4 * mjPI, 0);
+  c->max_speed = ab_number(m, instance, "max_speed", 1000.0, 0);
+  c->biases = ab_integer(m, instance, "biases", 0, 0, 1);
+  c->nin = 7 * c->nact + 4 * c->nsensor;
+  c->nout = 2 * c->nact;
+  c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
+  c->nparam = c->nin * c->nhidden + c->nhidden * c->nout + c->nact +
+              (c->biases ? c->nhidden + c->nout : 0);
+  if (with_actuators && m->nuserdata < c->nparam) {
+    mju_error("%s: the genome needs %d userdata slots (nuserdata), the model has %d", AB_NAME,
+              c->nparam, (int)m->nuserdata);
+  }
+}
+
+//---------------------------------- the controller ------------------------------------------------
+
+// the network's inputs, table 1
+static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, const mjtNum* phi,
+                      mjtNum* x) {
+  int k = 0;
+  for (int i = 0; i < c->nact; i++) {
+    int ch = c->act_child[i], pa = c->act_parent[i];
+    // relative rotation of the child from its rest pose relative to the parent
+    mjtNum qinv[4], qrel[4], q0inv[4], q[4], rotvec[3];
+    mju_negQuat(qinv, d->xquat + 4 * pa);
+    mju_mulQuat(qrel, qinv, d->xquat + 4 * ch);
+    mju_negQuat(q0inv, m->body_quat + 4 * ch);
+    mju_mulQuat(q, q0inv, qrel);
+    mju_quat2Vel(rotvec, q, 1);
+    // relative angular velocity, in the child's frame
+    mjtNum wrel[3], wloc[3];
+    for (int a = 0; a < 3; a++) wrel[a] = d->cvel[6 * ch + a] - d->cvel[6 * pa + a];
+    mju_mulMatTVec3(wloc, d->xmat + 9 * ch, wrel);
+    for (int a = 0; a < 3; a++) x[k++] = rotvec[a];
+    for (int a = 0; a < 3; a++) x[k++] = wloc[a];
+  }
+  for (int i = 0; i < c->nact; i++) x[k++] = phi[i];
+  for (int j = 0; j < c->nsensor; j++) {
+    int site = c->sensor_site[j];
+    int body = m->site_bodyid[site];
+    mjtNum dir[3], loc[3];
+    for (int a = 0; a < 3; a++) dir[a] = c->light[a] - d->site_xpos[3 * site + a];
+    mju_mulMatTVec3(loc, d->xmat + 9 * body, dir);  // in the sensor body's frame
+    mjtNum alpha = atan2(loc[2], loc[0]);  // horizontal plane: forward x, across z
+    mjtNum beta = atan2(loc[1], loc[0]);   // frontal (vertical) plane: forward x, up y
+    x[k++] = sin(alpha);
+    x[k++] = cos(alpha);
+    x[k++] = sin(beta);
+    x[k++] = cos(beta);
+  }
+}
+
+// out = tanh(tanh(x W1 + b1) W2 + b2); the inner loops run across a row of W (independent sums,
+// each in input order), which the compiler vectorises without reassociating any sum
+static void ab_network(const abConfig* c, const mjtNum* genome, const mjtNum* x, mjtNum* out) {
+  const int nin = c->nin, nh = c->nhidden, no = c->nout;
+  const mjtNum* W1 = genome;
+  const mjtNum* b1 = W1 + nin * nh;
+  const mjtNum* W2 = b1 + (c->biases ? nh : 0);
+  const mjtNum* b2 = W2 + nh * no;
+  mjtNum h[AB_MAX_HIDDEN];
+  if (c->biases) {
+    memcpy(h, b1, nh * sizeof(mjtNum));
+  } else {
+    memset(h, 0, nh * sizeof(mjtNum));
+  }
+  for (int i = 0; i < nin; i++) {
+    const mjtNum xi = x[i];
+    const mjtNum* row = W1 + i * nh;
+    for (int j = 0; j < nh; j++) h[j] += xi * row[j];
+  }
+  for (int j = 0; j < nh; j++) h[j] = tanh(h[j]);
+  mjtNum o[AB_MAX_OUT];
+  if (c->biases) {
+    memcpy(o, b2, no * sizeof(mjtNum));
+  } else {
+    memset(o, 0, no * sizeof(mjtNum));
+  }
+  for (int j = 0; j < nh; j++) {
+    const mjtNum hj = h[j];
+    const mjtNum* row = W2 + j * no;
+    for (int k = 0; k < no; k++) o[k] += hj * row[k];
+  }
+  for (int k = 0; k < no; k++) out[k] = tanh(o[k]);
+}
+
+static int ab_state_ok(const abConfig* c, const mjModel* m, const mjData* d) {
+  for (int i = 0; i < m->nq; i++) {
+    if (!isfinite(d->qpos[i])) return 0;
+  }
+  for (int i = 0; i < m->nv; i++) {
+    if (!isfinite(d->qvel[i]) || fabs(d->qvel[i]) > c->max_speed) return 0;
+  }
+  return 1;
+}
+
+// one control step: reads committed state, writes pending state and the controls
+static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtNum* st) {
+  const int n = c->nact;
+  const mjtNum* genome = d->userdata;
+  const mjtNum* phi = genome + (c->nparam - n);
+  mjtNum* phase = st + S_PHASE;
+  mjtNum* phase_p = phase + n;
+  mjtNum* R = phase + 2 * n;
+  mjtNum* Omega = R + n;
+  mjtNum* target = Omega + n;
+  mjtNum dt = c->substeps * m->opt.timestep;
+
+  int ok = ab_state_ok(c, m, d);
+  st[S_DIV_P] = (st[S_DIV] != 0 || !ok) ? 1 : 0;
+  mjtNum dist = 0;
+  for (int j = 0; j < c->nsensor; j++) {
+    const mjtNum* p = d->site_xpos + 3 * c->sensor_site[j];
+    mjtNum dx = c->light[0] - p[0], dy = c->light[1] - p[1], dz = c->light[2] - p[2];
+    dist += sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  st[S_FIT_P] = st[S_FIT] + dist;
+  st[S_TICKS] = floor(st[S_STEP] / c->substeps) + 1;
+
+  if (!ok) {  // a diverged simulation: hold still rather than feed NaN to the network
+    for (int i = 0; i < n; i++) {
+      R[i] = Omega[i] = target[i] = 0;
+      phase_p[i] = phase[i];
+      d->ctrl[i] = 0;
+    }
+    return;
+  }
+  mjtNum x[AB_MAX_IN], out[AB_MAX_OUT];
+  ab_inputs(c, m, d, phi, x);
+  ab_network(c, genome, x, out);
+  for (int i = 0; i < n; i++) {
+    R[i] = c->r_max * 0.5 * (out[2 * i] + 1);
+    Omega[i] = c->omega_max * 0.5 * (out[2 * i + 1] + 1);
+    target[i] = R[i] * sin(phase[i] + phi[i]);
+    phase_p[i] = phase[i] + Omega[i] * dt;
+    d->ctrl[i] = target[i];
+  }
+}
+
+//---------------------------------- plugin callbacks ----------------------------------------------
+
+static int ab_nstate(const mjModel* m, int instance) {
+  abConfig c;
+  ab_read_config(m, instance, &c, 0);  // refuses a bad config at compile time
+  return S_PHASE + 5 * c.nact;
+}
+
+static int ab_init(const mjModel* m, mjData* d, int instance) {
+  abConfig* c = (abConfig*)malloc(sizeof(abConfig));
+  if (!c) return -1;
+  ab_read_config(m, instance, c, 1);
+  d->plugin_data[instance] = (uintptr_t)c;
+  return 0;
+}
+
+static void ab_destroy(mjData* d, int instance) {
+  free((void*)d->plugin_data[instance]);
+  d->plugin_data[instance] = 0;
+}
+
+static void ab_copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
+  (void)src;
+  ab_destroy(dest, instance);
+  ab_init(m, dest, instance);
+}
+
+static void ab_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
+  mju_zero(plugin_state, m->plugin_statenum[instance]);
+}
+
+static void ab_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
+  (void)capability_bit;
+  const abConfig* c = (const abConfig*)d->plugin_data[instance];
+  mjtNum* st = d->plugin_state + m->plugin_stateadr[instance];
+  if (!c || d->time != st[S_TIME0]) return;  // not the start of a step: an RK4 stage
+  long step = (long)st[S_STEP];
+  if (step % c->substeps == 0) ab_control_step(c, m, d, st);
+}
+
+static void ab_advance(const mjModel* m, mjData* d, int instance) {
+  const abConfig* c = (const abConfig*)d->plugin_data[instance];
+  mjtNum* st = d->plugin_state + m->plugin_stateadr[instance];
+  if (!c) return;
+  long step = (long)st[S_STEP];
+  if (step % c->substeps == 0) {  // the control step just taken: commit it
+    st[S_FIT] = st[S_FIT_P];
+    st[S_DIV] = st[S_DIV_P];
+    memcpy(st + S_PHASE, st + S_PHASE + c->nact, c->nact * sizeof(mjtNum));
+  }
+  st[S_STEP] = step + 1;
+  st[S_TIME0] = d->time;
+}
+
+mjPLUGIN_LIB_INIT(aquaevo_brain) {
+  mjpPlugin plugin;
+  mjp_defaultPlugin(&plugin);
+  plugin.name = AB_NAME;
+  plugin.capabilityflags = mjPLUGIN_PASSIVE;  // runs in mj_passive, before actuation reads ctrl
+  plugin.nattribute = AB_NATTRIBUTE;
+  plugin.attributes = ab_attributes;
+  plugin.nstate = ab_nstate;
+  plugin.init = ab_init;
+  plugin.destroy = ab_destroy;
+  plugin.copy = ab_copy;
+  plugin.reset = ab_reset;
+  plugin.compute = ab_compute;
+  plugin.advance = ab_advance;
+  mjp_registerPlugin(&plugin);
+}

@@ -1,0 +1,85 @@
+"""NumPy twin of the ``aquaevo.brain`` plugin's control step (inputs, network, oscillator)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from aquaevo.brain.config import BrainConfig, GenomeLayout
+
+# plugin_state layout, see plugin.c
+S_STEP, S_TIME0, S_FIT, S_DIV, S_FIT_P, S_DIV_P, S_TICKS, S_PHASE = range(8)
+
+
+def state_slices(n_act: int) -> dict[str, slice | int]:
+    """Named parts of the brain's plugin_state for ``n_act`` actuators."""
+    p = S_PHASE
+    return {
+        "step": S_STEP, "fitness": S_FIT_P, "diverged": S_DIV_P, "ticks": S_TICKS,
+        "phase": slice(p, p + n_act), "phase_next": slice(p + n_act, p + 2 * n_act),
+        "R": slice(p + 2 * n_act, p + 3 * n_act), "Omega": slice(p + 3 * n_act, p + 4 * n_act),
+        "target": slice(p + 4 * n_act, p + 5 * n_act),
+    }
+
+
+def _rotation_vector(quat: np.ndarray) -> np.ndarray:
+    quat = quat if quat[0] >= 0 else -quat
+    s = np.linalg.norm(quat[1:])
+    if s == 0:
+        return np.zeros(3)
+    angle = 2 * np.arctan2(s, quat[0])
+    return quat[1:] / s * angle
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, v1, w2, v2 = a[0], a[1:], b[0], b[1:]
+    return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
+
+
+def _conj(q: np.ndarray) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def network_inputs_reference(
+    model: mujoco.MjModel, data: mujoco.MjData, phi: np.ndarray, sensors: list[int],
+    light: np.ndarray,
+) -> np.ndarray:
+    """The network's inputs (table 1) at the current state, (7 n_act + 4 n_sensor,)."""
+    x = []
+    for i in range(model.nu):
+        joint = model.actuator_trnid[i, 0]
+        child = model.jnt_bodyid[joint]
+        parent = model.body_parentid[child]
+        rel = _quat_mul(_conj(data.xquat[parent]), data.xquat[child])
+        rest = _quat_mul(_conj(model.body_quat[child]), rel)
+        x.extend(_rotation_vector(rest))
+        w = np.zeros((2, 6))
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, child, w[0], 0)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, parent, w[1], 0)
+        x.extend(data.xmat[child].reshape(3, 3).T @ (w[0, :3] - w[1, :3]))
+    x.extend(phi)
+    for site in sensors:
+        body = model.site_bodyid[site]
+        local = data.xmat[body].reshape(3, 3).T @ (light - data.site_xpos[site])
+        alpha, beta = np.arctan2(local[2], local[0]), np.arctan2(local[1], local[0])
+        x.extend([np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)])
+    return np.array(x)
+
+
+def control_step_reference(
+    model: mujoco.MjModel, data: mujoco.MjData, genome: np.ndarray, config: BrainConfig,
+    layout: GenomeLayout, phase: np.ndarray, sensors: list[int], light: np.ndarray,
+    control_dt: float,
+) -> dict[str, np.ndarray]:
+    """One control step from the current state and oscillator ``phase`` (n_act,): the network's
+    outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase."""
+    p = layout.unpack(genome)
+    x = network_inputs_reference(model, data, p["phi"], sensors, light)
+    hidden = np.tanh(x @ p["W1"] + p["b1"])
+    out = np.tanh(hidden @ p["W2"] + p["b2"])
+    R = config.r_max * 0.5 * (out[0::2] + 1)
+    Omega = config.omega_max * 0.5 * (out[1::2] + 1)
+    return {
+        "inputs": x, "outputs": out, "R": R, "Omega": Omega,
+        "target": R * np.sin(phase + p["phi"]), "phase_next": phase + Omega * control_dt,
+    }

@@ -1,0 +1,197 @@
+"""Evaluating genomes: whole populations simulated natively, and single recorded episodes.
+
+``Evaluator.evaluate`` loads each genome into its simulation's ``userdata`` and steps the whole
+population in MuJoCo's native thread pool (``mujoco.batch``): no Python runs per physics step. The
+brain plugin drives the servos and accumulates eq. (4) in its plugin state; one ``mj_forward`` after
+the last step adds the term for t = steps. Results are bit-identical to a serial loop over
+``mj_step`` whatever the thread count (``mujoco.batch`` guarantees it; the tests check it).
+
+A simulation that diverges (non-finite state, a speed beyond ``brain.max_speed``, a MuJoCo warning
+of a bad qpos/qvel/qacc, or a MuJoCo error) scores ``+inf`` and is flagged; the others are
+unaffected. MuJoCo's silent auto-reset is disabled in every world.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import batch as mj_batch
+
+from aquaevo.brain.reference import state_slices
+from aquaevo.task.world import EpisodeSettings, World, build_world
+
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                 mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    fitness: np.ndarray  # (P,) eq. (4), +inf where diverged
+    diverged: np.ndarray  # (P,) bool
+    reused: np.ndarray  # (P,) bool: fitness taken from the previous call (same genome)
+
+
+def check_genomes(genomes: np.ndarray, size: int) -> np.ndarray:
+    genomes = np.asarray(genomes)
+    if genomes.ndim != 2 or genomes.shape[1] != size:
+        raise ValueError(f"genomes must be a (P, {size}) array, got shape {genomes.shape}")
+    if genomes.dtype != np.float64:
+        raise ValueError(f"genomes must be float64, got {genomes.dtype}")
+    if not np.all(np.isfinite(genomes)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(genomes), axis=1))[0])
+        raise ValueError(f"genome {bad} holds a NaN or infinite value")
+    return np.ascontiguousarray(genomes)
+
+
+class Evaluator:
+    """Evaluates populations of genomes for one world, on ``threads`` threads (default: all)."""
+
+    def __init__(self, settings: EpisodeSettings | None = None, *, threads: int | None = None,
+                 world: World | None = None) -> None:
+        self.world = world or build_world(settings)
+        self.settings = self.world.settings
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                    or threads < 1):
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+        self.threads = threads or os.cpu_count() or 1
+        self._batch: mj_batch.Batch | None = None
+        self._cache: dict[bytes, float] = {}  # genome bytes -> fitness, of the last call only
+        self._slices = state_slices(self.settings.creature.n_actuators)
+
+    @property
+    def genome_size(self) -> int:
+        return self.world.layout.size
+
+    @property
+    def nstep(self) -> int:
+        return self.settings.task.steps * self.settings.physics.substeps
+
+    def _get_batch(self, n: int) -> mj_batch.Batch:
+        if self._batch is None or self._batch.nsim != n:
+            self._batch = mj_batch.Batch(self.world.model, nsim=n,
+                                         nthread=min(self.threads, n))
+        return self._batch
+
+    def _simulate(self, genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = len(genomes)
+        batch = self._get_batch(n)
+        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        batch.bind("userdata")[:] = genomes
+        failed = np.zeros(n, bool)
+        try:
+            batch.step(nstep=self.nstep)
+        except mj_batch.SimulationError as err:  # MuJoCo raised in some simulations
+            failed[err.ids] = True
+        try:
+            batch.forward()  # the control step at t = steps: adds its term of eq. (4)
+        except mj_batch.SimulationError as err:
+            failed[err.ids] = True
+        state = batch.bind("plugin_state")[:, self.world.brain_state]
+        fitness = state[:, self._slices["fitness"]].copy()
+        flagged = state[:, self._slices["diverged"]] != 0
+        warned = np.zeros(n, bool)
+        for w in _BAD_WARNINGS:
+            warned |= np.asarray(batch.warning)[:, int(w), 1] > 0
+        qpos = batch.bind("qpos")
+        diverged = failed | flagged | warned | ~np.isfinite(fitness) | \
+            ~np.all(np.isfinite(qpos), axis=1)
+        return np.where(diverged, np.inf, fitness), diverged
+
+    def evaluate(self, genomes: np.ndarray, *, reuse: bool = True) -> Evaluation:
+        """Fitness (P,) of genomes (P, n) float64. With ``reuse``, a genome identical to one of
+        the previous call keeps its fitness (evaluation is deterministic) and is not simulated."""
+        genomes = check_genomes(genomes, self.genome_size)
+        keys = [g.tobytes() for g in genomes]
+        known = np.array([reuse and k in self._cache for k in keys], bool)
+        fitness = np.empty(len(genomes))
+        diverged = np.zeros(len(genomes), bool)
+        todo = np.flatnonzero(~known)
+        if len(todo):
+            f, dv = self._simulate(genomes[todo])
+            fitness[todo], diverged[todo] = f, dv
+        for i in np.flatnonzero(known):
+            fitness[i] = self._cache[keys[i]]
+            diverged[i] = not np.isfinite(fitness[i])
+        self._cache = dict(zip(keys, fitness.tolist(), strict=True))  # bounded: one population
+        return Evaluation(fitness, diverged, known)
+
+
+def evaluate(genomes: np.ndarray, settings: EpisodeSettings | None = None, *,
+             threads: int | None = None) -> np.ndarray:
+    """Fitness (P,) of eq. (4) for genomes (P, n) float64; diverged individuals score +inf."""
+    return Evaluator(settings, threads=threads).evaluate(genomes, reuse=False).fitness
+
+
+def evaluate_serial(genome: np.ndarray, world: World) -> float:
+    """One episode with a plain MjData and mj_step: the reference the batch must equal."""
+    model = world.model
+    data = mujoco.MjData(model)
+    data.userdata[:] = genome
+    mujoco.mj_step(model, data, nstep=world.settings.task.steps * world.settings.physics.substeps)
+    mujoco.mj_forward(model, data)
+    s = state_slices(world.settings.creature.n_actuators)
+    state = data.plugin_state[world.brain_state]
+    if state[s["diverged"]] or any(data.warning[int(w)].number for w in _BAD_WARNINGS):
+        return float("inf")
+    return float(state[s["fitness"]])
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One episode at every control step t = 0..steps (arrays have steps + 1 rows)."""
+
+    time: np.ndarray  # (T,) s
+    body_pos: np.ndarray  # (T, nbody, 3) m, world frame, the creature's bodies head to tail
+    body_quat: np.ndarray  # (T, nbody, 4) orientation (w, x, y, z)
+    sensor_pos: np.ndarray  # (T, nsensor, 3) m
+    joint_angle: np.ndarray  # (T, nact) rad
+    joint_speed: np.ndarray  # (T, nact) rad/s
+    target: np.ndarray  # (T, nact) rad/s, the servo commands set at that control step
+    R: np.ndarray  # (T, nact) rad/s, oscillator amplitudes (network outputs)
+    Omega: np.ndarray  # (T, nact) rad/s, oscillator frequencies (network outputs)
+    fitness: float  # eq. (4), +inf if diverged
+    diverged: bool
+    body_names: tuple[str, ...]
+
+
+def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
+           world: World | None = None) -> Recording:
+    """Re-simulate one genome with the same model and steps as evaluation, reading the state at
+    every control step (extra mj_forward calls leave the episode unchanged: the brain commits its
+    state only when a step is taken)."""
+    world = world or build_world(settings)
+    s = world.settings
+    model, data = world.model, mujoco.MjData(world.model)
+    data.userdata[:] = check_genomes(np.asarray(genome)[None], world.layout.size)[0]
+    names = tuple(s.creature.body_names)
+    bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names]
+    n = s.creature.n_actuators
+    joints = [model.actuator_trnid[i, 0] for i in range(n)]
+    qadr = [model.jnt_qposadr[j] for j in joints]
+    dadr = [model.jnt_dofadr[j] for j in joints]
+    sl = state_slices(n)
+    T = s.task.steps + 1
+    out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
+                           "joint_speed", "target", "R", "Omega")}
+    for t in range(T):
+        mujoco.mj_forward(model, data)
+        st = data.plugin_state[world.brain_state]
+        out["time"].append(data.time)
+        out["body_pos"].append(data.xpos[bodies].copy())
+        out["body_quat"].append(data.xquat[bodies].copy())
+        out["sensor_pos"].append(data.site_xpos[list(world.sensor_sites)].copy())
+        out["joint_angle"].append(data.qpos[qadr].copy())
+        out["joint_speed"].append(data.qvel[dadr].copy())
+        out["target"].append(st[sl["target"]].copy())
+        out["R"].append(st[sl["R"]].copy())
+        out["Omega"].append(st[sl["Omega"]].copy())
+        if t < T - 1:
+            mujoco.mj_step(model, data, nstep=s.physics.substeps)
+    st = data.plugin_state[world.brain_state]
+    diverged = bool(st[sl["diverged"]]) or any(data.warning[int(w)].number for w in _BAD_WARNINGS)
+    return Recording(**{k: np.array(v) for k, v in out.items()},
+                     fitness=float("inf") if diverged else float(st[sl["fitness"]]),
+                     diverged=diverged, body_names=names)

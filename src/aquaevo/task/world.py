@@ -1,0 +1,131 @@
+"""The paper's world: y up, the origin a point on the bottom, water everywhere above it, the
+flatfish starting at (0, 5, 0) and a light at (5.5, 5, 0).
+
+Fitness, eq. (4), minimised: the sum over control steps t = 0..steps (901 terms for 900 steps) and
+over the two sensors j of |P_light - P_j(t)|, the sensor positions being the eye centres. A
+motionless flatfish scores about 901 x 2 x 5.4 = 9,800.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from aquaevo.brain.config import PLUGIN_NAME as BRAIN_PLUGIN
+from aquaevo.brain.config import BrainConfig, GenomeLayout
+from aquaevo.creature.flatfish import FlatfishDesign, add_flatfish
+from aquaevo.sim import PhysicsSettings
+from aquaevo.water.config import WaterConfig
+from aquaevo.water.mjcf import add_water
+
+GRAVITY = 9.80665  # m/s^2
+
+
+def _vec3(value, name: str) -> tuple[float, float, float]:
+    try:
+        vec = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be three numbers (x, y, z in m), got {value!r}") from None
+    if len(vec) != 3 or not all(math.isfinite(v) for v in vec):
+        raise ValueError(f"{name} must be three finite numbers (x, y, z in m), got {value!r}")
+    return vec
+
+
+@dataclass(frozen=True)
+class TaskSettings:
+    start: tuple[float, float, float] = (0.0, 5.0, 0.0)  # m, the head's centre at t = 0
+    light: tuple[float, float, float] = (5.5, 5.0, 0.0)  # m
+    steps: int = 900  # control steps per episode (15 s at 1/60 s)
+    bottom_contact: bool = False  # the creature collides with the bottom (costs 2x per step)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.bottom_contact, bool):
+            raise ValueError(f"task.bottom_contact must be true or false, got "
+                             f"{self.bottom_contact!r}")
+        object.__setattr__(self, "start", _vec3(self.start, "task.start"))
+        object.__setattr__(self, "light", _vec3(self.light, "task.light"))
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
+            raise ValueError(f"task.steps must be an integer >= 1, got {self.steps!r}")
+
+
+@dataclass(frozen=True)
+class EpisodeSettings:
+    """Everything one episode depends on; frozen, saved with every run."""
+
+    water: WaterConfig = field(default_factory=WaterConfig)
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+    creature: FlatfishDesign = field(default_factory=FlatfishDesign)
+    brain: BrainConfig = field(default_factory=BrainConfig)
+    task: TaskSettings = field(default_factory=TaskSettings)
+
+    @property
+    def layout(self) -> GenomeLayout:
+        return self.brain.layout(self.creature.n_actuators, len(self.creature.sensor_names))
+
+
+@dataclass(frozen=True)
+class World:
+    """A compiled world and what the evaluation needs to know of it."""
+
+    model: mujoco.MjModel
+    settings: EpisodeSettings
+    layout: GenomeLayout
+    sensor_sites: tuple[int, ...]
+    brain_state: slice  # the brain plugin's plugin_state in data.plugin_state
+
+    @property
+    def light(self) -> np.ndarray:
+        return np.array(self.settings.task.light)
+
+
+def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = True
+               ) -> mujoco.MjSpec:
+    """The world as an ``MjSpec``; ``brain=False`` leaves the controls to the caller,
+    ``water=False`` leaves the creature in vacuum (for benchmarks)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "aquaevo_flatfish"
+    spec.option.gravity = [0.0, -GRAVITY, 0.0]
+    settings.physics.apply(spec)
+    # a diverged simulation must stay diverged (and be scored), not be silently reset
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    spec.visual.headlight.ambient = [0.4, 0.4, 0.45]
+    # the bottom, its top face at y = 0. Contact with it is off by default: MuJoCo runs its whole
+    # collision pipeline every step as soon as any pair of geoms can collide, which measured twice
+    # the cost of a step, and a creature that swims towards the light (5 m above the bottom, at
+    # its height) never comes near it. task.bottom_contact = true turns it on.
+    spec.worldbody.add_geom(name="bottom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[50, 0.1, 50],
+                            pos=[0, -0.1, 0], rgba=[0.55, 0.6, 0.5, 1], contype=0,
+                            conaffinity=2 if settings.task.bottom_contact else 0)
+    # the light: a marker that collides with nothing (world geoms feel no water)
+    spec.worldbody.add_geom(name="light", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.08, 0, 0],
+                            pos=list(settings.task.light), contype=0, conaffinity=0,
+                            rgba=[1.0, 0.9, 0.2, 1], group=2)
+    spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
+                             diffuse=[1, 0.95, 0.7])
+    add_flatfish(spec, settings.creature, settings.task.start)
+    if water:
+        add_water(spec, settings.water)
+    if brain:
+        spec.nuserdata = settings.layout.size
+        spec.activate_plugin(BRAIN_PLUGIN)
+        plugin = spec.add_plugin(name="brain", plugin_name=BRAIN_PLUGIN, active=True)
+        plugin.config = settings.brain.plugin_config(
+            sensors=settings.creature.sensor_names, light=settings.task.light,
+            substeps=settings.physics.substeps)
+    return spec
+
+
+def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True) -> World:
+    settings = settings or EpisodeSettings()
+    model = build_spec(settings, brain=brain).compile()
+    sites = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
+                  for n in settings.creature.sensor_names)
+    state = slice(0, 0)
+    for i in range(model.nplugin):
+        if mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_PLUGIN, i) == "brain":
+            adr = model.plugin_stateadr[i]
+            state = slice(adr, adr + model.plugin_statenum[i])
+    return World(model, settings, settings.layout, sites, state)

@@ -1,0 +1,145 @@
+"""The native controller (plugin aquaevo.brain) against its NumPy twin, and its manners."""
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from aquaevo.brain import BrainConfig, control_step_reference
+from aquaevo.brain.reference import state_slices
+from aquaevo.task import EpisodeSettings, build_world
+from aquaevo.task.world import build_spec
+from aquaevo.validate_creature import random_genomes
+
+SETTINGS = EpisodeSettings()
+
+
+def random_state(world, rng):
+    """A world mid-episode: random pose, joint angles and velocities, genome in userdata."""
+    model, data = world.model, mujoco.MjData(world.model)
+    data.qpos[3:7] = rng.normal(size=4)
+    data.qpos[3:7] /= np.linalg.norm(data.qpos[3:7])
+    data.qpos[7:] = rng.uniform(-1, 1, model.nq - 7)
+    data.qvel[:] = rng.normal(size=model.nv) * 3
+    return model, data
+
+
+@pytest.mark.parametrize("biases", [False, True])
+def test_single_control_step_equals_reference(rng, biases):
+    settings = replace(SETTINGS, brain=BrainConfig(biases=biases))
+    world = build_world(settings)
+    sl = state_slices(3)
+    for _ in range(20):
+        model, data = random_state(world, rng)
+        genome = rng.normal(size=world.layout.size) * 0.5
+        phase = rng.uniform(-10, 10, 3)
+        data.userdata[:] = genome
+        data.plugin_state[world.brain_state][sl["phase"]] = phase
+        mujoco.mj_forward(model, data)
+        ref = control_step_reference(model, data, genome, settings.brain, world.layout, phase,
+                                     list(world.sensor_sites), world.light,
+                                     settings.physics.control_dt)
+        st = data.plugin_state[world.brain_state]
+        for key in ("R", "Omega", "target", "phase_next"):
+            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(data.ctrl, st[sl["target"]])
+
+
+def test_short_horizon_equals_a_python_driven_reference():
+    """20 control steps: native brain vs the reference twin setting ctrl on a brain-less copy."""
+    world = build_world(SETTINGS)
+    bare = build_spec(SETTINGS, brain=False).compile()
+    genome = random_genomes(SETTINGS, 1, seed=3)[0]
+    d_native, d_ref = mujoco.MjData(world.model), mujoco.MjData(bare)
+    d_native.userdata[:] = genome
+    phase = np.zeros(3)
+    for _ in range(20):
+        mujoco.mj_forward(bare, d_ref)
+        ref = control_step_reference(bare, d_ref, genome, SETTINGS.brain, world.layout, phase,
+                                     list(world.sensor_sites), world.light,
+                                     SETTINGS.physics.control_dt)
+        d_ref.ctrl[:] = ref["target"]
+        phase = ref["phase_next"]
+        mujoco.mj_step(bare, d_ref, nstep=SETTINGS.physics.substeps)
+        mujoco.mj_step(world.model, d_native, nstep=SETTINGS.physics.substeps)
+    np.testing.assert_allclose(d_native.qpos, d_ref.qpos, atol=1e-9)
+    np.testing.assert_allclose(d_native.qvel, d_ref.qvel, atol=1e-8)
+
+
+def test_extra_forward_calls_and_rk4_stages_do_not_change_the_episode():
+    world = build_world(SETTINGS)
+    genome = random_genomes(SETTINGS, 1, seed=4)[0]
+    plain, poked = mujoco.MjData(world.model), mujoco.MjData(world.model)
+    plain.userdata[:] = poked.userdata[:] = genome
+    for _ in range(300):
+        mujoco.mj_step(world.model, plain)
+        mujoco.mj_forward(world.model, poked)  # a renderer's or an analyst's forward
+        mujoco.mj_forward(world.model, poked)
+        mujoco.mj_step(world.model, poked)
+    assert np.array_equal(plain.qpos, poked.qpos)
+    assert np.array_equal(plain.plugin_state, poked.plugin_state)
+    rk4 = build_world(replace(SETTINGS, physics=replace(SETTINGS.physics, integrator="rk4")))
+    d = mujoco.MjData(rk4.model)
+    d.userdata[:] = genome
+    mujoco.mj_step(rk4.model, d, nstep=SETTINGS.physics.substeps * 5)
+    st = d.plugin_state[rk4.brain_state]
+    assert st[state_slices(3)["ticks"]] == 5  # one control step per 8 physics steps, not per stage
+
+
+def test_other_models_in_the_process_are_undisturbed():
+    other = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><freejoint/><geom type="box" size=".1 .2 .3"/></body>'
+        "</worldbody></mujoco>")
+
+    def trajectory(interleave):
+        d = mujoco.MjData(other)
+        d.qvel[:] = [0.1, 0.2, 0.3, 1, 2, 3]
+        world = build_world(SETTINGS)
+        wd = mujoco.MjData(world.model)
+        wd.userdata[:] = 0.3
+        for _ in range(200):
+            if interleave:
+                mujoco.mj_step(world.model, wd, nstep=3)
+            mujoco.mj_step(other, d)
+        return d.qpos.copy(), d.ctrl.copy()
+
+    a, b = trajectory(False), trajectory(True)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        ({"sensors": "nose"}, "names site 'nose', which the model does not have"),
+        ({"substeps": "2.5"}, "'substeps' must be an integer"),
+        ({"light": "1 2"}, "'light' must be three numbers"),
+        ({"r_max": "-1"}, "'r_max' must be a finite number >= 0"),
+    ],
+)
+def test_bad_brain_config_is_refused(config, message):
+    spec = build_spec(SETTINGS)
+    brain = [p for p in spec.plugins if p.plugin_name == "aquaevo.brain"][0]
+    brain.config = {**brain.config, **config}
+    with pytest.raises(ValueError, match=message):
+        mujoco.MjData(spec.compile())
+
+
+def test_too_small_userdata_is_refused():
+    spec = build_spec(SETTINGS)
+    spec.nuserdata = 10
+    with pytest.raises(ValueError, match="the genome needs 2033 userdata slots"):
+        mujoco.MjData(spec.compile())
+
+
+def test_genome_layout_is_the_papers():
+    layout = SETTINGS.layout
+    assert (layout.n_in, layout.n_hidden, layout.n_out) == (29, 58, 6)
+    assert layout.size == 29 * 58 + 58 * 6 + 3
+    with_b = BrainConfig(biases=True).layout(3, 2)
+    assert with_b.size == layout.size + 58 + 6
+    parts = layout.unpack(np.arange(layout.size, dtype=float))
+    assert parts["W1"].shape == (29, 58) and parts["W1"][0, 1] == 1.0
+    assert parts["phi"].tolist() == [layout.size - 3, layout.size - 2, layout.size - 1]
+    with pytest.raises(ValueError, match="flat vector of 2033 floats"):
+        layout.unpack(np.zeros(5))

@@ -1,0 +1,128 @@
+"""Evaluation: the native population batch, determinism, divergence, reuse, recording."""
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from aquaevo.bench import KEYS, paper_episodes
+from aquaevo.evaluate import Evaluator, evaluate, evaluate_serial, record
+from aquaevo.sim import PhysicsSettings
+from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.validate_creature import random_genomes
+
+SHORT = EpisodeSettings(task=TaskSettings(steps=120))
+
+
+@pytest.fixture(scope="module")
+def genomes():
+    return random_genomes(SHORT, 5, seed=11)
+
+
+def test_batch_is_bit_identical_to_serial_and_across_threads(genomes):
+    f1 = Evaluator(SHORT, threads=1).evaluate(genomes).fitness
+    f2 = Evaluator(SHORT, threads=2).evaluate(genomes).fitness
+    f3 = Evaluator(SHORT, threads=3).evaluate(genomes).fitness
+    world = build_world(SHORT)
+    serial = np.array([evaluate_serial(g, world) for g in genomes])
+    assert np.array_equal(f1, f2) and np.array_equal(f1, f3) and np.array_equal(f1, serial)
+    assert np.array_equal(evaluate(genomes, SHORT, threads=2), f1)
+
+
+def test_recording_reproduces_the_fitness_bit_for_bit(genomes):
+    world = build_world(SHORT)
+    rec = record(genomes[0], world=world)
+    assert rec.fitness == Evaluator(world=world).evaluate(genomes[:1]).fitness[0]
+    T = SHORT.task.steps + 1
+    assert rec.body_pos.shape == (T, 4, 3) and rec.body_quat.shape == (T, 4, 4)
+    assert rec.sensor_pos.shape == (T, 2, 3) and rec.target.shape == (T, 3)
+    assert rec.time[0] == 0 and rec.time[-1] == pytest.approx(SHORT.task.steps / 60)
+    # eq. (4) recomputed from the recorded sensor positions
+    dist = np.linalg.norm(rec.sensor_pos - np.array(SHORT.task.light), axis=2).sum()
+    assert dist == pytest.approx(rec.fitness, rel=1e-12)
+    # the recorded targets are what eq. (3) gives from the recorded outputs
+    assert np.all(np.abs(rec.target) <= rec.R + 1e-12)
+
+
+def test_motionless_creature_scores_the_papers_figure():
+    """With R = 0 the creature hangs still: 901 x 2 x |light - eye| ~ 9,800."""
+    world = build_world()
+    genome = np.zeros(world.layout.size)
+    layout = world.layout.unpack(genome)
+    layout["W1"][26, :] = 5.0  # input 26, cos(theta_alpha) of the right eye, ~1: hidden ~ 1
+    layout["W2"][:, 0::2] = -1.0  # R outputs -> -1, R = 0
+    f = Evaluator(world=world).evaluate(genome[None]).fitness[0]
+    rec = record(genome, world=world)
+    eyes = rec.sensor_pos[0]
+    expected = 901 * np.linalg.norm(eyes - np.array([5.5, 5.0, 0.0]), axis=1).sum()
+    assert f == pytest.approx(expected, rel=1e-6)
+    assert 9700 < f < 9900
+
+
+def unstable_and_still(world):
+    """A creature whose servos all run flat out at the top frequency, and a still one."""
+    still = np.zeros(world.layout.size)
+    world.layout.unpack(still)["W1"][26, :] = 5.0
+    fast = still.copy()
+    world.layout.unpack(still)["W2"][:, 0::2] = -1.0
+    world.layout.unpack(fast)["W2"][:, :] = 1.0
+    return still, fast
+
+
+def test_a_diverging_individual_scores_inf_and_the_others_are_unaffected():
+    # one physics step per 1/60 s control step: unstable for a moving flatfish
+    settings = replace(SHORT, physics=PhysicsSettings(substeps=1))
+    world = build_world(settings)
+    still, fast = unstable_and_still(world)
+    ev = Evaluator(world=world, threads=2)
+    alone = ev.evaluate(still[None], reuse=False).fitness[0]
+    result = ev.evaluate(np.stack([still, fast, still]), reuse=False)
+    assert result.diverged.tolist() == [False, True, False]
+    assert result.fitness[1] == np.inf
+    assert result.fitness[0] == alone and result.fitness[2] == alone
+    assert not np.any(np.isnan(result.fitness))
+
+
+def test_unchanged_genomes_reuse_their_fitness_and_memory_stays_bounded(genomes):
+    ev = Evaluator(SHORT)
+    first = ev.evaluate(genomes)
+    assert not first.reused.any()
+    mixed = np.concatenate([genomes[:2], random_genomes(SHORT, 2, seed=99)])
+    second = ev.evaluate(mixed)
+    assert second.reused.tolist() == [True, True, False, False]
+    assert np.array_equal(second.fitness[:2], first.fitness[:2])
+    assert len(ev._cache) == len(mixed)
+
+
+def test_bad_genomes_are_refused_by_shape_dtype_and_value():
+    ev = Evaluator(SHORT)
+    with pytest.raises(ValueError, match=r"genomes must be a \(P, 2033\) array"):
+        ev.evaluate(np.zeros((2, 10)))
+    with pytest.raises(ValueError, match="float64"):
+        ev.evaluate(np.zeros((2, 2033), np.float32))
+    bad = np.zeros((2, 2033))
+    bad[1, 7] = np.nan
+    with pytest.raises(ValueError, match="genome 1 holds a NaN"):
+        ev.evaluate(bad)
+    with pytest.raises(ValueError, match="threads must be an integer >= 1"):
+        Evaluator(SHORT, threads=0)
+
+
+def test_paper_episode_count():
+    assert paper_episodes() == 20 + 499 * 15
+
+
+@pytest.mark.slow
+def test_bench_json_keys():
+    out = subprocess.run([sys.executable, "-m", "aquaevo.cli", "bench", "--json", "--repeats",
+                          "1"], capture_output=True, text=True, check=True)
+    doc = json.loads(out.stdout)
+    assert set(KEYS) <= set(doc)
+    for key in KEYS:
+        if key != "gymnasium_swimmer_steps_per_s" or doc[key] is not None:
+            assert doc[key] > 0, key
+    assert doc["ratio_closed_loop_to_bare"] == pytest.approx(
+        doc["closed_loop_steps_per_s"] / doc["bare_steps_per_s"])
