@@ -20,8 +20,10 @@ $(STAMP): pyproject.toml setup.py constraints.txt $(NATIVE)
 	$(BIN)/python -c "import aquaevo; print('aquaevo', aquaevo.__version__, 'plugin', aquaevo.plugin_library_path())"
 	touch $@
 
+# the paper's full experiment (seed 0) in a new directory under runs/ each time
 run: setup
 	$(BIN)/aquaevo validate
+	$(BIN)/aquaevo evolve --seed 0
 
 test: setup
 	$(BIN)/ruff check src tests benchmarks

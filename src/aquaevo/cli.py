@@ -27,6 +27,76 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evolve(args: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from aquaevo.run import RunError, evolve, saved_settings
+    from aquaevo.settings import Settings, load_settings, replace_settings
+
+    flags = {"run": {}, "ga": {}, "task": {}}
+    if args.seed is not None:
+        flags["run"]["seed"] = args.seed
+    if args.generations is not None:
+        flags["run"]["generations"] = args.generations
+    if args.population is not None:
+        flags["ga"]["population"] = args.population
+    if args.steps is not None:
+        flags["task"]["steps"] = args.steps
+    try:
+        if args.resume:
+            run_dir = Path(args.resume)
+            if args.out and Path(args.out) != run_dir:
+                raise RunError(f"--out {args.out} and --resume {args.resume} name different "
+                               "directories")
+            asked = None
+            if args.config or any(flags.values()):
+                base = load_settings(args.config) if args.config else saved_settings(run_dir)
+                asked = replace_settings(base, **flags)
+            summary = evolve(asked, run_dir, threads=args.threads, resume=True,
+                             progress=not args.quiet)
+        else:
+            base = load_settings(args.config) if args.config else Settings()
+            settings = replace_settings(base, **flags)
+            if args.out:
+                run_dir = Path(args.out)
+            else:
+                stamp = time.strftime("%Y%m%d-%H%M%S")
+                run_dir = Path("runs") / f"{stamp}-seed{settings.run.seed}"
+                k = 2
+                while run_dir.exists():
+                    run_dir = Path("runs") / f"{stamp}-seed{settings.run.seed}-{k}"
+                    k += 1
+            summary = evolve(settings, run_dir, threads=args.threads, force=args.force,
+                             progress=not args.quiet)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo evolve: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\naquaevo evolve: interrupted; continue with: aquaevo evolve --resume "
+              f"{run_dir}", file=sys.stderr)
+        return 130
+    if summary["already"]:
+        print(f"{run_dir} is already finished ({summary['generations']} generations, best "
+              f"{summary['best']:.2f}); nothing to do")
+    else:
+        print(f"finished {summary['generations']} generations in {summary['seconds']:.1f} s: "
+              f"best fitness {summary['best']:.2f} (generation {summary['best_generation']}); "
+              f"bookkeeping and I/O {100 * summary['bookkeeping_fraction']:.2f} % of the time")
+        print(f"results: {run_dir}")
+    return 0
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -56,6 +126,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=_positive_int, default=3,
                    help="timed repeats of each measurement; the best is kept (default 3)")
     p.set_defaults(func=_bench)
+
+    p = sub.add_parser("evolve", help="evolve swimmers (the paper's experiment by default)",
+                       description="Run the paper's GA (table 2) on the flatfish. Defaults are "
+                       "the paper's; a TOML config and the flags override them.")
+    p.add_argument("--config", metavar="FILE.toml", help="settings (sections water, physics, "
+                   "creature, brain, task, ga, run)")
+    p.add_argument("--out", metavar="DIR", help="run directory (default: runs/<time>-seed<S>)")
+    p.add_argument("--seed", type=_nonnegative_int, help="random seed (run.seed, default 0)")
+    p.add_argument("--generations", type=_positive_int, help="run.generations (default 500)")
+    p.add_argument("--population", type=_positive_int, help="ga.population (default 20)")
+    p.add_argument("--steps", type=_positive_int, help="task.steps per episode (default 900)")
+    p.add_argument("--threads", type=_positive_int, default=None,
+                   help="simulation threads (default: all cores; results do not depend on it)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
+    p.add_argument("--force", action="store_true",
+                   help="start over in an --out directory that already holds a run")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_evolve)
     return parser
 
 

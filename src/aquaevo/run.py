@@ -1,0 +1,333 @@
+"""A run of the paper's experiment in a run directory, crash-safe and resumable.
+
+The run directory (these names are a contract):
+- ``config.toml``: the fully resolved settings, and the versions that made the run;
+- ``history.csv``: ``generation,best,mean,worst,diverged,elapsed_s``, one row per generation,
+  flushed as it goes (mean and worst over the finite fitnesses; diverged counted);
+- ``elite.npz``: the best genome so far (``genome``, ``fitness``, ``generation``);
+- ``checkpoint.npz``: everything needed to continue (the GA's state with its random generator,
+  the history, the elapsed time), written atomically every generation (write, then rename), with
+  the one before kept as ``checkpoint.prev.npz``;
+- ``run.log``: what happened, when.
+
+After a SIGKILL at any moment the run resumes from the newest intact checkpoint: the history is
+rewritten from it and the lost generation recomputed, identically (evaluation is deterministic).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import tomli_w
+
+from aquaevo import __version__
+from aquaevo.evaluate import Evaluator
+from aquaevo.optim.ga import GA
+from aquaevo.settings import Settings, load_settings, settings_to_dict
+
+CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG = (
+    "config.toml", "history.csv", "elite.npz", "checkpoint.npz", "checkpoint.prev.npz", "run.log")
+RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
+HEADER = "generation,best,mean,worst,diverged,elapsed_s"
+
+
+class RunError(Exception):
+    """A problem with a run directory or its files, for the user (no traceback)."""
+
+
+def experiment_sampler(n_act: int, sigma: float):
+    """The initial distribution: every weight N(0, sigma^2), the phases (last n_act genes)
+    U[0, 2 pi)."""
+
+    def sample(rng: np.random.Generator, count: int, n: int) -> np.ndarray:
+        x = rng.normal(0.0, sigma, (count, n))
+        x[:, n - n_act:] = rng.uniform(0.0, 2 * np.pi, (count, n_act))
+        return x
+
+    return sample
+
+
+def make_ga(settings: Settings) -> GA:
+    layout = settings.episode.layout
+    return GA(layout.size, settings.ga, seed=settings.run.seed,
+              sampler=experiment_sampler(layout.n_act, settings.ga.init_sigma))
+
+
+def versions() -> dict:
+    return {"aquaevo": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "python": platform.python_version(), "platform": platform.platform()}
+
+
+def _atomic_write(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+    os.replace(tmp, path)
+
+
+def _format(x: float) -> str:
+    return repr(float(x)) if math.isfinite(x) else "inf"
+
+
+def history_row(generation: int, fitness: np.ndarray, elapsed: float) -> np.ndarray:
+    finite = fitness[np.isfinite(fitness)]
+    if len(finite):
+        best, mean, worst = finite.min(), finite.mean(), finite.max()
+    else:
+        best = mean = worst = math.inf
+    return np.array([generation, best, mean, worst, len(fitness) - len(finite), elapsed])
+
+
+def _csv_line(row: np.ndarray) -> str:
+    g, best, mean, worst, diverged, elapsed = row
+    return (f"{int(g)},{_format(best)},{_format(mean)},{_format(worst)},{int(diverged)},"
+            f"{elapsed:.3f}\n")
+
+
+@dataclass
+class Checkpoint:
+    ga_state: dict
+    history: np.ndarray  # (generations done, 6)
+    elapsed: float  # s of wall time spent in generations so far
+
+    @property
+    def done(self) -> int:
+        return len(self.history)
+
+
+def save_checkpoint(run_dir: Path, ck: Checkpoint) -> None:
+    state = dict(ck.ga_state)
+    population = state.pop("population")
+    best = state.pop("best_genome")
+    meta = json.dumps({"ga": state, "elapsed": ck.elapsed, "format": 1})
+
+    def write(f):
+        np.savez(f, population=population, best_genome=np.zeros(0) if best is None else best,
+                 history=ck.history, meta=np.array(meta))
+
+    target, previous = run_dir / CHECKPOINT, run_dir / PREVIOUS
+    tmp = target.with_name(target.name + ".tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+    if target.exists():
+        os.replace(target, previous)
+    os.replace(tmp, target)
+
+
+def load_checkpoint(path: Path) -> Checkpoint:
+    """Raises RunError if the file is missing or corrupted."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            state = dict(meta["ga"])
+            state["population"] = z["population"]
+            best = z["best_genome"]
+            state["best_genome"] = best if best.size else None
+            history = z["history"]
+        if history.ndim != 2 or history.shape[1] != 6:
+            raise ValueError("history has the wrong shape")
+        return Checkpoint(state, history, float(meta["elapsed"]))
+    except FileNotFoundError:
+        raise RunError(f"no checkpoint at {path}") from None
+    except Exception as err:  # a truncated or garbled file: zipfile, json, key or value errors
+        raise RunError(f"checkpoint {path} is corrupted ({type(err).__name__}: {err})") from None
+
+
+class RunLog:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __call__(self, message: str) -> None:
+        with open(self.path, "a") as f:
+            f.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {message}\n")
+
+
+def _write_elite(run_dir: Path, genome: np.ndarray, fitness: float, generation: int) -> None:
+    _atomic_write(run_dir / ELITE, lambda f: np.savez(
+        f, genome=genome, fitness=np.float64(fitness), generation=np.int64(generation)))
+
+
+def _write_history(run_dir: Path, rows: np.ndarray) -> None:
+    with open(run_dir / HISTORY, "w") as f:
+        f.write(HEADER + "\n")
+        f.writelines(_csv_line(r) for r in rows)
+
+
+def read_history(run_dir: Path) -> np.ndarray:
+    """history.csv as a (G, 6) array."""
+    rows = np.loadtxt(run_dir / HISTORY, delimiter=",", skiprows=1, ndmin=2)
+    return rows.reshape(-1, 6)
+
+
+def saved_settings(run_dir: Path) -> Settings:
+    if not (run_dir / CONFIG).exists():
+        raise RunError(f"{run_dir} holds no run ({CONFIG} is missing)")
+    try:
+        return load_settings(run_dir / CONFIG)
+    except ValueError as err:
+        raise RunError(f"{run_dir / CONFIG} is not a valid run config: {err}") from None
+
+
+def settings_difference(a: Settings, b: Settings) -> list[str]:
+    da, db = settings_to_dict(a), settings_to_dict(b)
+    out = []
+    for section in da:
+        for key in sorted(set(da[section]) | set(db[section])):
+            if da[section].get(key) != db[section].get(key):
+                out.append(f"{section}.{key}: run has {da[section].get(key)!r}, "
+                           f"asked {db[section].get(key)!r}")
+    return out
+
+
+def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> None:
+    if run_dir.exists() and not run_dir.is_dir():
+        raise RunError(f"--out {run_dir} exists and is not a directory")
+    existing = [n for n in RUN_FILES if (run_dir / n).exists()]
+    if existing and not force:
+        raise RunError(f"{run_dir} already holds a run ({', '.join(existing)}); resume it with "
+                       f"--resume {run_dir}, or start over with --force")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in (*RUN_FILES, CHECKPOINT + ".tmp", ELITE + ".tmp"):
+        (run_dir / name).unlink(missing_ok=True)
+    doc = settings_to_dict(settings)
+    doc["versions"] = versions()
+    (run_dir / CONFIG).write_text(
+        "# aquaevo run: fully resolved settings (edit nothing: --resume checks them)\n"
+        + tomli_w.dumps(doc))
+
+
+def newest_checkpoint(run_dir: Path, log: RunLog) -> Checkpoint | None:
+    """The newest intact checkpoint, or None for a run that never finished a generation."""
+    errors = []
+    for name in (CHECKPOINT, PREVIOUS):
+        path = run_dir / name
+        if not path.exists():
+            continue
+        try:
+            ck = load_checkpoint(path)
+        except RunError as err:
+            errors.append(str(err))
+            log(f"warning: {err}")
+            continue
+        if name == PREVIOUS:
+            log(f"resuming from {PREVIOUS} (generation {ck.done}): {CHECKPOINT} was "
+                f"{'corrupted' if errors else 'missing'}")
+        return ck
+    if errors:
+        raise RunError("; ".join(errors) + f". Nothing can be resumed; the generations already "
+                       f"done are in {run_dir / HISTORY}")
+    return None
+
+
+class Progress:
+    """A tqdm bar on a terminal; plain lines otherwise."""
+
+    def __init__(self, total: int, done: int, enabled: bool) -> None:
+        self.total, self.enabled = total, enabled
+        self.bar = None
+        self.start, self.start_done = time.perf_counter(), done
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, unit="gen", dynamic_ncols=True,
+                            desc="evolve")
+
+    def update(self, row: np.ndarray) -> None:
+        g, best, mean = int(row[0]), row[1], row[2]
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"best {best:.1f} mean {mean:.1f}", refresh=False)
+            self.bar.update(1)
+        elif self.enabled:
+            done = g + 1 - self.start_done
+            elapsed = time.perf_counter() - self.start
+            remaining = elapsed / done * (self.total - g - 1)
+            print(f"generation {g + 1}/{self.total}  best {best:.2f}  mean {mean:.2f}  "
+                  f"elapsed {elapsed:.1f} s  remaining {remaining:.0f} s", flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | None = None,
+           resume: bool = False, force: bool = False, progress: bool = True) -> dict:
+    """Run (or resume) the experiment in ``run_dir``; returns a summary. With ``resume``,
+    ``settings`` may be None (the run's own) or must equal the run's."""
+    run_dir = Path(run_dir)
+    if resume:
+        saved = saved_settings(run_dir)
+        if settings is not None and settings != saved:
+            diff = settings_difference(saved, settings)
+            raise RunError(f"{run_dir} was run with other settings; refusing to resume with "
+                           f"these: " + "; ".join(diff))
+        settings = saved
+    else:
+        settings = settings or Settings()
+        prepare_new(run_dir, settings, force=force)
+    log = RunLog(run_dir / LOG)
+    generations = settings.run.generations
+    ga = make_ga(settings)
+    history = np.zeros((0, 6))
+    elapsed = 0.0
+    if resume:
+        ck = newest_checkpoint(run_dir, log)
+        if ck is not None:
+            ga.load_state_dict(ck.ga_state)
+            history, elapsed = ck.history, ck.elapsed
+        if len(history) >= generations:
+            return {"finished": True, "already": True, "generations": len(history),
+                    "best": ga.best_fitness, "run_dir": str(run_dir)}
+        log(f"resume at generation {len(history)} of {generations}")
+    else:
+        log(f"start: {generations} generations, population {settings.ga.population}, "
+            f"seed {settings.run.seed}")
+    _write_history(run_dir, history)  # drops rows past the checkpoint
+    evaluator = Evaluator(settings.episode, threads=threads)
+    log(f"threads {evaluator.threads}; genome of {evaluator.genome_size} genes; "
+        f"{evaluator.nstep} physics steps an episode")
+    bar = Progress(generations, len(history), progress)
+    eval_time = total_time = 0.0
+    try:
+        with open(run_dir / HISTORY, "a") as hist:
+            for g in range(len(history), generations):
+                t0 = time.perf_counter()
+                population = ga.ask()
+                t1 = time.perf_counter()
+                result = evaluator.evaluate(population)
+                t2 = time.perf_counter()
+                before = ga.best_fitness
+                ga.tell(result.fitness)
+                row = history_row(g, result.fitness, elapsed + (t2 - t0))
+                hist.write(_csv_line(row))
+                hist.flush()
+                if ga.best_fitness < before:
+                    _write_elite(run_dir, ga.best_genome, ga.best_fitness, ga.best_generation)
+                history = np.vstack([history, row])
+                elapsed = row[5]
+                save_checkpoint(run_dir, Checkpoint(ga.state_dict(), history, elapsed))
+                t3 = time.perf_counter()
+                eval_time += t2 - t1
+                total_time += t3 - t0
+                if result.diverged.any():
+                    log(f"generation {g}: {int(result.diverged.sum())} diverged (scored inf)")
+                bar.update(row)
+    except KeyboardInterrupt:
+        bar.close()
+        log(f"interrupted after generation {len(history) - 1}")
+        raise
+    bar.close()
+    overhead = 1 - eval_time / total_time if total_time else 0.0
+    log(f"finished: best {ga.best_fitness!r} (generation {ga.best_generation}); bookkeeping and "
+        f"I/O {100 * overhead:.2f} % of generation time")
+    return {"finished": True, "already": False, "generations": len(history),
+            "best": ga.best_fitness, "best_generation": ga.best_generation,
+            "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir)}

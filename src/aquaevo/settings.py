@@ -1,0 +1,166 @@
+"""All of a run's settings in one frozen tree, read from and written to TOML.
+
+Sections (each a frozen dataclass with its own validation): ``water``, ``physics``, ``creature``,
+``brain``, ``task``, ``ga``, ``run``. An unknown section or key, or a value of the wrong type, is
+refused with one message naming it and saying what would be valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from aquaevo.brain.config import BrainConfig
+from aquaevo.creature.flatfish import FlatfishDesign
+from aquaevo.optim.ga import GASettings
+from aquaevo.sim import PhysicsSettings
+from aquaevo.task.world import EpisodeSettings, TaskSettings
+from aquaevo.water.config import WaterConfig
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    seed: int = 0  # seeds the GA's random generator (the only randomness of a run)
+    generations: int = 500  # generations evaluated (one history row each)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"run.seed must be an integer >= 0, got {self.seed!r}")
+        if isinstance(self.generations, bool) or not isinstance(self.generations, int) \
+                or self.generations < 1:
+            raise ValueError(f"run.generations must be an integer >= 1, got "
+                             f"{self.generations!r}")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything a run's result depends on (threads are not: results do not depend on them)."""
+
+    water: WaterConfig = field(default_factory=WaterConfig)
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+    creature: FlatfishDesign = field(default_factory=FlatfishDesign)
+    brain: BrainConfig = field(default_factory=BrainConfig)
+    task: TaskSettings = field(default_factory=TaskSettings)
+    ga: GASettings = field(default_factory=GASettings)
+    run: RunOptions = field(default_factory=RunOptions)
+
+    @property
+    def episode(self) -> EpisodeSettings:
+        return EpisodeSettings(self.water, self.physics, self.creature, self.brain, self.task)
+
+
+def _type_name(tp) -> str:
+    return {int: "an integer", float: "a number", bool: "true or false", str: "a string"}.get(
+        tp, str(tp))
+
+
+def _coerce(value: Any, tp, where: str) -> Any:
+    """Check a TOML value against a field's annotation; lists become tuples."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(tp)
+        if value is None and type(None) in options:
+            return None
+        errors = []
+        for option in options:
+            if option is type(None):
+                continue
+            try:
+                return _coerce(value, option, where)
+            except ValueError as err:
+                errors.append(str(err))
+        raise ValueError(errors[0])
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ValueError(f"{where} must be a list, got {value!r}")
+        args = typing.get_args(tp)
+        inner = args[0] if args else Any
+        return tuple(_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value))
+    if tp is Any:
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{where} must be a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{where} must be an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{where} must be true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{where} must be a string, got {value!r}")
+        return value
+    return value
+
+
+def _build(cls, values: dict, where: str):
+    if not isinstance(values, dict):
+        raise ValueError(f"[{where}] must be a table of keys, got {values!r}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in fields(cls)}
+    for key in values:
+        if key not in known:
+            raise ValueError(f"unknown config key {where}.{key}; valid keys in [{where}] are: "
+                             f"{', '.join(sorted(known))}")
+    kwargs = {k: _coerce(v, hints[k], f"{where}.{k}") for k, v in values.items()}
+    return cls(**kwargs)
+
+
+def settings_from_dict(doc: dict) -> Settings:
+    """Settings from a parsed TOML document (missing keys take the paper's defaults)."""
+    doc = {k: v for k, v in doc.items() if k != "versions"}
+    sections = {f.name: f for f in fields(Settings)}
+    for name in doc:
+        if name not in sections:
+            raise ValueError(f"unknown config section [{name}]; valid sections are: "
+                             f"{', '.join(sections)}")
+    hints = typing.get_type_hints(Settings)
+    return Settings(**{name: _build(hints[name], doc[name], name) for name in doc})
+
+
+def load_settings(path: str | Path) -> Settings:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ValueError(f"cannot read config file {path}: {err.strerror}") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"config file {path} is not valid TOML: {err}") from None
+    try:
+        return settings_from_dict(doc)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def _plain(value):
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def settings_to_dict(settings: Settings) -> dict:
+    """The fully resolved settings as TOML-able tables (None values are left out)."""
+    out = {}
+    for f in fields(settings):
+        section = getattr(settings, f.name)
+        out[f.name] = {k: _plain(v) for k, v in dataclasses.asdict(section).items()
+                       if v is not None}
+    return out
+
+
+def replace_settings(settings: Settings, **changes: dict) -> Settings:
+    """A copy with some fields of some sections changed, e.g. ``ga={"population": 8}``."""
+    return dataclasses.replace(settings, **{
+        name: dataclasses.replace(getattr(settings, name), **values)
+        for name, values in changes.items() if values})

@@ -1,0 +1,188 @@
+"""`aquaevo evolve`: the run directory, determinism, resume after kill -9, bad input."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aquaevo.run import CHECKPOINT, HEADER, PREVIOUS, read_history
+
+SMALL = """
+[ga]
+population = 8
+elite = 2
+parents = 2
+random = 2
+[task]
+steps = {steps}
+[run]
+generations = {generations}
+"""
+
+
+def small_config(tmp_path, steps=30, generations=6, extra=""):
+    path = tmp_path / f"small-{steps}-{generations}.toml"
+    path.write_text(SMALL.format(steps=steps, generations=generations) + extra)
+    return path
+
+
+def aquaevo(*args, check=True, **kw):
+    out = subprocess.run([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
+                         capture_output=True, text=True, **kw)
+    if check and out.returncode != 0:
+        raise AssertionError(out.stderr + out.stdout)
+    return out
+
+
+def columns(run_dir):
+    """The deterministic columns of the history (all but elapsed_s)."""
+    return read_history(Path(run_dir))[:, :5]
+
+
+def test_run_directory_contract(tmp_path):
+    cfg = small_config(tmp_path)
+    out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "r", "--threads", 1)
+    run = tmp_path / "r"
+    for name in ("config.toml", "history.csv", "elite.npz", "checkpoint.npz", "run.log"):
+        assert (run / name).exists(), name
+    lines = (run / "history.csv").read_text().splitlines()
+    assert lines[0] == HEADER and len(lines) == 1 + 6
+    h = read_history(run)
+    assert h[:, 0].tolist() == list(range(6))
+    assert np.all(np.diff(h[:, 1]) <= 0)  # elitism: the best never gets worse
+    assert np.all(h[:, 1] <= h[:, 2]) and np.all(h[:, 2] <= h[:, 3])
+    with np.load(run / "elite.npz") as z:
+        assert z["fitness"] == h[:, 1].min() and z["genome"].shape == (2033,)
+        assert 0 <= int(z["generation"]) < 6
+    config = (run / "config.toml").read_text()
+    assert "[versions]" in config and "mujoco = " in config and "population = 8" in config
+    # plain progress lines when not on a terminal
+    assert "generation 6/6" in out.stdout and "remaining" in out.stdout
+    assert f"results: {run}" in out.stdout
+
+
+def test_same_seed_same_history_across_reruns_and_threads(tmp_path):
+    cfg = small_config(tmp_path)
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "a", "--threads", 1, "--quiet")
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "b", "--threads", 2, "--quiet")
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "c", "--seed", 1, "--quiet")
+    assert np.array_equal(columns(tmp_path / "a"), columns(tmp_path / "b"))
+    assert not np.array_equal(columns(tmp_path / "a"), columns(tmp_path / "c"))
+
+
+def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_path):
+    cfg = small_config(tmp_path, steps=120, generations=120)
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ref", "--quiet")
+    run = tmp_path / "run"
+    rng = np.random.default_rng(0)
+    kills = 0
+    args = ["evolve", "--config", cfg, "--out", run, "--quiet"]
+    for _ in range(12):
+        proc = subprocess.Popen([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(rng.uniform(0.8, 2.0))
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            kills += 1
+        proc.wait()
+        if proc.returncode == 0:
+            break
+        args = ["evolve", "--resume", run, "--quiet"]
+    else:
+        pytest.fail("the run never finished")
+    assert kills >= 1
+    assert np.array_equal(columns(run), columns(tmp_path / "ref"))
+    again = aquaevo("evolve", "--resume", run)
+    assert "already finished" in again.stdout and again.returncode == 0
+
+
+def test_resume_survives_crashes_inside_a_checkpoint_write(tmp_path):
+    cfg = small_config(tmp_path, generations=8)
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ref", "--quiet")
+    partial = tmp_path / "partial"
+    aquaevo("evolve", "--config", small_config(tmp_path, generations=8), "--out", partial,
+            "--quiet")
+    # make it look as if it had been killed in generation 5's checkpoint write, after generation
+    # 5's history row was written: checkpoint.npz renamed away, a half-written tmp file left
+    shutil.copy(partial / PREVIOUS, partial / CHECKPOINT)  # generation 7 done -> 6 done
+    os.replace(partial / CHECKPOINT, partial / PREVIOUS)
+    (partial / (CHECKPOINT + ".tmp")).write_bytes(b"PK\x03\x04 half a zip")
+    with open(partial / "history.csv", "a") as f:
+        f.write("8,123.0,12")  # a torn line past the checkpoint
+    aquaevo("evolve", "--resume", partial, "--quiet")
+    assert np.array_equal(columns(partial), columns(tmp_path / "ref"))
+    assert "resuming from checkpoint.prev.npz" in (partial / "run.log").read_text()
+
+
+def test_corrupted_checkpoints_are_reported_not_raised(tmp_path):
+    cfg = small_config(tmp_path, generations=3)
+    run = tmp_path / "r"
+    aquaevo("evolve", "--config", cfg, "--out", run, "--quiet")
+    (run / CHECKPOINT).write_bytes(b"garbage")
+    (run / PREVIOUS).write_bytes(b"more garbage")
+    out = aquaevo("evolve", "--resume", run, check=False)
+    assert out.returncode == 2
+    assert "is corrupted" in out.stderr and "Traceback" not in out.stderr
+    assert "history.csv" in out.stderr
+
+
+def test_out_directory_with_a_run_is_refused_unless_force_and_settings_must_match(tmp_path):
+    cfg = small_config(tmp_path, generations=2)
+    run = tmp_path / "r"
+    aquaevo("evolve", "--config", cfg, "--out", run, "--quiet")
+    out = aquaevo("evolve", "--config", cfg, "--out", run, check=False)
+    assert out.returncode == 2 and "already holds a run" in out.stderr and "--force" in out.stderr
+    aquaevo("evolve", "--config", cfg, "--out", run, "--force", "--seed", 3, "--quiet")
+    assert "seed = 3" in (run / "config.toml").read_text()
+    out = aquaevo("evolve", "--resume", run, "--population", 10, check=False)
+    assert out.returncode == 2 and "other settings" in out.stderr
+    assert "ga.population: run has 8, asked 10" in out.stderr
+    out = aquaevo("evolve", "--resume", tmp_path / "nothing", check=False)
+    assert out.returncode == 2 and "holds no run" in out.stderr
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ("[ga]\nmutation_rat = 0.1\n", "unknown config key ga.mutation_rat"),
+        ("[physiks]\nsubsteps = 4\n", r"unknown config section \[physiks\]"),
+        ('[physics]\nsubsteps = "eight"\n', "physics.substeps must be an integer"),
+        ("[task]\nstart = [0, 5]\n", "task.start must be three finite numbers"),
+        ("[water]\ndensity = -3.0\n", "water.density must be a finite number >= 0"),
+        ("[run]\nseed = 1.5\n", "run.seed must be an integer"),
+        ("[ga]\ncrossover_rate = 2\n", "ga.crossover_rate must be a probability in"),
+        ("not toml at all [", "is not valid TOML"),
+    ],
+)
+def test_bad_config_gets_one_clear_error(tmp_path, extra, message):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(extra)
+    out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "r", check=False)
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    import re
+
+    assert re.search(message, out.stderr), out.stderr
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--population", "6"], r"ga.population \(6\) must be at least ga.elite \+ ga.random"),
+        (["--steps", "0"], "expected a whole number >= 1"),
+        (["--threads", "-2"], "expected a whole number >= 1"),
+    ],
+)
+def test_impossible_flags_are_refused(tmp_path, flags, message):
+    import re
+
+    out = aquaevo("evolve", "--out", tmp_path / "r", *flags, check=False)
+    assert out.returncode == 2 and re.search(message, out.stderr), out.stderr
