@@ -17,13 +17,22 @@ $(STAMP): pyproject.toml setup.py constraints.txt $(NATIVE)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -c constraints.txt setuptools wheel mujoco numpy
 	$(BIN)/python -m pip install --quiet -c constraints.txt --no-build-isolation -e '.[test,dev]'
-	$(BIN)/python -c "import aquaevo; print('aquaevo', aquaevo.__version__, 'plugin', aquaevo.plugin_library_path())"
+	$(BIN)/python -c "import aquaevo; print('aquaevo', aquaevo.__version__, 'plugins', *aquaevo.load_plugins())"
+	@# the replay page's tests drive Debian's chromium; install it when missing and root
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
+	  && (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+	  >/dev/null 2>&1 || echo "note: chromium not installed; the browser tests will be skipped"; }
 	touch $@
 
-# the paper's full experiment (seed 0) in a new directory under runs/ each time
+# the paper's full experiment (seed 0) in a new directory under runs/ each time, then its replay
+# and report
 run: setup
 	$(BIN)/aquaevo validate
-	$(BIN)/aquaevo evolve --seed 0
+	@out=runs/$$(date +%Y%m%d-%H%M%S)-seed0; \
+	  $(BIN)/aquaevo evolve --seed 0 --out $$out && \
+	  $(BIN)/aquaevo replay $$out && \
+	  $(BIN)/aquaevo report $$out && \
+	  echo "open $$out/report.html (and $$out/replay.html) in a browser"
 
 test: setup
 	$(BIN)/ruff check src tests benchmarks

@@ -1,8 +1,13 @@
+import os
+
+# headless rendering: MuJoCo picks its OpenGL backend when first imported
+os.environ.setdefault("MUJOCO_GL", "egl" if not os.environ.get("DISPLAY") else "glfw")
+
+import aquaevo  # noqa: E402, F401, I001  (registers the plugins for every test)
 import mujoco
 import numpy as np
 import pytest
 
-import aquaevo  # noqa: F401  (registers the water plugin for every test)
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE

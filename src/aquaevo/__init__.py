@@ -4,7 +4,14 @@ Importing the package registers the MuJoCo engine plugin ``aquaevo.water`` (buoy
 drag, see :mod:`aquaevo.water`) so that any MJCF model can use it.
 """
 
-from aquaevo._native import load_plugins, plugin_library_path
+import os
+
+# MuJoCo picks its OpenGL backend when it is first imported: without a display, make that headless
+# EGL (Mesa's software EGL works on machines with no GPU), unless the user chose one
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+from aquaevo._native import load_plugins, plugin_library_path  # noqa: E402
 
 __version__ = "0.1.0"
 

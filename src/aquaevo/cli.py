@@ -87,6 +87,85 @@ def _evolve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _light(text: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres, got {text!r}")
+    return values
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+    from pathlib import Path
+
+    from aquaevo.evaluate import record
+    from aquaevo.replay import replay_data, write_replay_html, write_video
+    from aquaevo.run import RunError, load_elite, load_genome, saved_settings
+    from aquaevo.task.world import build_world
+
+    run_dir = Path(args.dir)
+    try:
+        settings = saved_settings(run_dir).episode
+        if args.light is not None:
+            settings = replace(settings, task=replace(settings.task, light=args.light))
+        size = settings.layout.size
+        if args.genome:
+            genome, info = load_genome(Path(args.genome), size)
+        else:
+            genome, info = load_elite(run_dir, size)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo replay: error: {err}", file=sys.stderr)
+        return 2
+    world = build_world(settings)
+    rec = record(genome, world=world, water_forces=True)
+    title = (f"{run_dir.name}: " + (Path(args.genome).name if args.genome else
+             f"elite of generation {info.get('generation', '?')}"))
+    if args.light is not None:
+        title += f", light moved to {args.light}"
+    print(f"fitness {rec.fitness!r}" + (" (diverged)" if rec.diverged else ""))
+    status = 0
+    if "fitness" in info and args.light is None:
+        same = rec.fitness == info["fitness"]
+        print(f"recorded fitness {info['fitness']!r}: "
+              + ("identical, bit for bit" if same else "DIFFERENT"))
+        status = 0 if same else 1
+    page = write_replay_html(run_dir / "replay.html", replay_data(rec, world, title=title))
+    print(f"replay: {page}")
+    if args.video:
+        frames = write_video(run_dir / "elite.mp4", world, genome)
+        print(f"video: {run_dir / 'elite.mp4'} ({frames} frames)")
+    return status
+
+
+def _report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from aquaevo.evaluate import record
+    from aquaevo.replay import replay_data, write_replay_html
+    from aquaevo.report import write_report
+    from aquaevo.run import RunError, load_elite, saved_settings
+    from aquaevo.task.world import build_world
+
+    run_dir = Path(args.dir)
+    try:
+        settings = saved_settings(run_dir).episode
+        genome, info = load_elite(run_dir, settings.layout.size)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo report: error: {err}", file=sys.stderr)
+        return 2
+    world = build_world(settings)
+    rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
+    if not (run_dir / "replay.html").exists():
+        write_replay_html(run_dir / "replay.html", replay_data(
+            rec, world, title=f"{run_dir.name}: elite of generation {info.get('generation')}"))
+    path = write_report(run_dir, world, rec, genome, info)
+    print(f"report: {path}")
+    return 0
+
+
 def _nonnegative_int(text: str) -> int:
     try:
         value = int(text)
@@ -144,6 +223,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start over in an --out directory that already holds a run")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_evolve)
+
+    p = sub.add_parser("replay", help="re-simulate a run's elite: replay.html, optionally an MP4")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--genome", metavar="FILE", help="replay this genome (.npz or .npy) instead")
+    p.add_argument("--light", type=_light, metavar="X,Y,Z", help="move the light (m)")
+    p.add_argument("--video", action="store_true", help="also write DIR/elite.mp4")
+    p.set_defaults(func=_replay)
+
+    p = sub.add_parser("report", help="figures (fitness, actuators, snapshots, trajectory) and "
+                       "DIR/report.html")
+    p.add_argument("dir", metavar="DIR", help="a run directory (finished or in progress)")
+    p.set_defaults(func=_report)
     return parser
 
 

@@ -155,13 +155,15 @@ class Recording:
     fitness: float  # eq. (4), +inf if diverged
     diverged: bool
     body_names: tuple[str, ...]
+    water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
 
 
 def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
-           world: World | None = None) -> Recording:
+           world: World | None = None, water_forces: bool = False) -> Recording:
     """Re-simulate one genome with the same model and steps as evaluation, reading the state at
     every control step (extra mj_forward calls leave the episode unchanged: the brain commits its
-    state only when a step is taken)."""
+    state only when a step is taken). ``water_forces`` adds each body's water force (from the
+    NumPy twin of the plugin, equal to it to 1e-12)."""
     world = world or build_world(settings)
     s = world.settings
     model, data = world.model, mujoco.MjData(world.model)
@@ -176,6 +178,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega")}
+    forces = []
     for t in range(T):
         mujoco.mj_forward(model, data)
         st = data.plugin_state[world.brain_state]
@@ -188,10 +191,15 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["target"].append(st[sl["target"]].copy())
         out["R"].append(st[sl["R"]].copy())
         out["Omega"].append(st[sl["Omega"]].copy())
+        if water_forces:
+            from aquaevo.water.reference import reference_wrenches
+
+            forces.append(reference_wrenches(model, data, s.water)[bodies, :3])
         if t < T - 1:
             mujoco.mj_step(model, data, nstep=s.physics.substeps)
     st = data.plugin_state[world.brain_state]
     diverged = bool(st[sl["diverged"]]) or any(data.warning[int(w)].number for w in _BAD_WARNINGS)
     return Recording(**{k: np.array(v) for k, v in out.items()},
                      fitness=float("inf") if diverged else float(st[sl["fitness"]]),
-                     diverged=diverged, body_names=names)
+                     diverged=diverged, body_names=names,
+                     water_force=np.array(forces) if water_forces else None)

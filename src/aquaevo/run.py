@@ -331,3 +331,31 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     return {"finished": True, "already": False, "generations": len(history),
             "best": ga.best_fitness, "best_generation": ga.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir)}
+
+
+def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:
+    """A genome from an ``elite.npz`` (or any .npz with ``genome``) or a .npy file, checked."""
+    try:
+        if path.suffix == ".npy":
+            genome, info = np.load(path, allow_pickle=False), {}
+        else:
+            with np.load(path, allow_pickle=False) as z:
+                genome = z["genome"]
+                info = {k: z[k].item() for k in ("fitness", "generation") if k in z}
+    except FileNotFoundError:
+        raise RunError(f"no genome file {path}") from None
+    except Exception as err:
+        raise RunError(f"cannot read a genome from {path} ({type(err).__name__}: {err})") from None
+    genome = np.asarray(genome, dtype=np.float64)
+    if genome.shape != (size,):
+        raise RunError(f"{path} holds a genome of shape {genome.shape}; this run's genomes have "
+                       f"{size} genes")
+    if not np.all(np.isfinite(genome)):
+        raise RunError(f"{path} holds a genome with NaN or infinite genes")
+    return genome, info
+
+
+def load_elite(run_dir: Path, size: int) -> tuple[np.ndarray, dict]:
+    if not (run_dir / ELITE).exists():
+        raise RunError(f"{run_dir} has no {ELITE} yet (no generation has finished)")
+    return load_genome(run_dir / ELITE, size)

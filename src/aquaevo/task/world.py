@@ -100,12 +100,17 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                             pos=[0, -0.1, 0], rgba=[0.55, 0.6, 0.5, 1], contype=0,
                             conaffinity=2 if settings.task.bottom_contact else 0)
     # the light: a marker that collides with nothing (world geoms feel no water)
+    spec.add_texture(name="water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.25, 0.45, 0.6],
+                     rgb2=[0.0, 0.05, 0.12], width=256, height=256)
+    spec.add_material(name="glow", rgba=[1.0, 0.9, 0.3, 1], emission=1.0)
     spec.worldbody.add_geom(name="light", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.08, 0, 0],
                             pos=list(settings.task.light), contype=0, conaffinity=0,
-                            rgba=[1.0, 0.9, 0.2, 1], group=2)
+                            material="glow", group=2)
     spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
                              diffuse=[1, 0.95, 0.7])
     add_flatfish(spec, settings.creature, settings.task.start)
+    _add_cameras(spec, settings)
     if water:
         add_water(spec, settings.water)
     if brain:
@@ -116,6 +121,32 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
             sensors=settings.creature.sensor_names, light=settings.task.light,
             substeps=settings.physics.substeps)
     return spec
+
+
+def _camera_axes(view_dir: np.ndarray) -> list[float]:
+    """xyaxes of a camera looking along view_dir with image right = world +x projected and image
+    up = world +y projected (upright in the y-up world)."""
+    z = -view_dir / np.linalg.norm(view_dir)  # MuJoCo cameras look along their -z
+    up = np.array([0.0, 1.0, 0.0])
+    x = np.cross(up, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return [*x, *y]
+
+
+def _add_cameras(spec: mujoco.MjSpec, settings: EpisodeSettings) -> None:
+    """``follow``: keeps the creature in view (tracks the head's subtree, fixed orientation);
+    ``overview``: fixed, sees the start and the light from the side and above."""
+    offset = np.array([0.0, 1.2, 3.2])  # beside (+z) and above the creature
+    spec.body("seg0").add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+                                 pos=list(offset), xyaxes=_camera_axes(-offset), fovy=45)
+    start, light = np.array(settings.task.start), np.array(settings.task.light)
+    tail = start - np.array([settings.creature.length, 0.0, 0.0])
+    centre = (tail + light) / 2
+    span = max(np.linalg.norm(light - tail), 1.0)
+    eye = centre + np.array([0.0, 0.35, 1.0]) * span * 1.25
+    spec.worldbody.add_camera(name="overview", pos=list(eye), xyaxes=_camera_axes(centre - eye),
+                              fovy=45)
 
 
 def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True) -> World:

@@ -1,0 +1,167 @@
+"""``aquaevo report DIR``: the paper's figures for a run, and a page gathering them.
+
+``DIR/figures/``: ``fitness.png`` (best / mean / worst per generation), ``actuators.png`` (fig. 8:
+the three servo commands over steps 0-100), ``snapshots.png`` (fig. 7: the elite every 150 steps
+from a fixed camera), ``trajectory.png`` (the head's path, top and side views, with the light);
+``DIR/report.html`` with the run's settings and timing and a link to ``replay.html``. Works on a run
+in progress (it uses the elite so far).
+"""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from aquaevo.evaluate import Recording  # noqa: E402
+from aquaevo.run import CONFIG, HISTORY, read_history  # noqa: E402
+from aquaevo.task.world import World  # noqa: E402
+
+ACTUATOR_STEPS = 100  # fig. 8 shows steps 0-100
+SNAPSHOT_EVERY = 150  # fig. 7: every 150 steps
+
+
+def actuator_series(recording: Recording, steps: int = ACTUATOR_STEPS) -> tuple[np.ndarray,
+                                                                                 np.ndarray]:
+    """(control steps 0..steps, servo commands (steps + 1, n_act) rad/s): what fig. 8 plots."""
+    n = min(steps, len(recording.target) - 1)
+    return np.arange(n + 1), recording.target[: n + 1]
+
+
+def snapshot_steps(total_steps: int, every: int = SNAPSHOT_EVERY) -> list[int]:
+    return list(range(0, total_steps + 1, every))
+
+
+def plot_fitness(history: np.ndarray, path: Path) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=110)
+    g = history[:, 0]
+    ax.plot(g, history[:, 3], color="0.6", lw=1, label="worst")
+    ax.plot(g, history[:, 2], color="tab:blue", lw=1.2, label="mean")
+    ax.plot(g, history[:, 1], color="tab:red", lw=1.6, label="best")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness, eq. (4) (lower is better)")
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False)
+    fig.tight_layout()
+    fig.savefig(path)
+    return fig
+
+
+def plot_actuators(recording: Recording, path: Path) -> plt.Figure:
+    steps, target = actuator_series(recording)
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=110)
+    for i in range(target.shape[1]):
+        ax.plot(steps, target[:, i], lw=1.4, label=f"actuator {i + 1}"
+                + (" (front)" if i == 0 else " (rear)" if i == target.shape[1] - 1 else ""))
+    ax.set_xlabel("step (1/60 s)")
+    ax.set_ylabel("servo command, rad/s")
+    ax.set_title("actuator outputs, steps 0-100 (cf. the paper's fig. 8)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    return fig
+
+
+def plot_trajectory(recording: Recording, light: np.ndarray, path: Path) -> plt.Figure:
+    head = recording.body_pos[:, 0]
+    fig, (top, side) = plt.subplots(2, 1, figsize=(6.4, 5.2), dpi=110, sharex=True)
+    for ax, (j, name) in ((top, (2, "z (m), across")), (side, (1, "y (m), up"))):
+        ax.plot(head[:, 0], head[:, j], color="tab:blue", lw=1.2, label="head")
+        ax.plot(head[0, 0], head[0, j], "o", color="tab:blue", ms=5, label="start")
+        ax.plot(light[0], light[j], "*", color="gold", mec="k", ms=14, label="light")
+        ax.set_ylabel(name)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    top.set_title("the head's path: top view (above), side view (below)", fontsize=10)
+    top.legend(frameon=False, fontsize=8, loc="best")
+    side.set_xlabel("x (m), towards the light")
+    fig.tight_layout()
+    fig.savefig(path)
+    return fig
+
+
+def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
+    """Fig. 7: the episode from the fixed ``overview`` camera every 150 steps; returns the steps."""
+    from aquaevo.replay.video import render_frames
+
+    steps = snapshot_steps(world.settings.task.steps)
+    frames = dict(render_frames(world, genome, camera="overview", steps=steps, width=480,
+                                height=360))
+    cols = 4
+    rows = -(-len(steps) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.5 * rows), dpi=100)
+    for ax in np.ravel(axes):
+        ax.axis("off")
+    for ax, t in zip(np.ravel(axes), steps, strict=False):
+        ax.imshow(frames[t])
+        ax.set_title(f"step {t} ({t / 60:.1f} s)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return steps
+
+
+def write_report(run_dir: Path, world: World, recording: Recording, genome: np.ndarray,
+                 elite_info: dict) -> Path:
+    figures = run_dir / "figures"
+    figures.mkdir(exist_ok=True)
+    history = read_history(run_dir)
+    for fig in (plot_fitness(history, figures / "fitness.png"),
+                plot_actuators(recording, figures / "actuators.png"),
+                plot_trajectory(recording, np.array(world.settings.task.light),
+                                figures / "trajectory.png")):
+        plt.close(fig)
+    plot_snapshots(world, genome, figures / "snapshots.png")
+
+    light = np.array(world.settings.task.light)
+    dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)
+    generations = int(history[-1, 0]) + 1 if len(history) else 0
+    total = world.settings  # episode settings
+    config_text = (run_dir / CONFIG).read_text()
+    elapsed = float(history[-1, 5]) if len(history) else 0.0
+    summary = [
+        ("generations done", f"{generations}"),
+        ("elapsed", f"{elapsed:.1f} s"),
+        ("elite fitness", f"{elite_info['fitness']:.2f} (generation {elite_info['generation']})"),
+        ("replayed fitness", f"{recording.fitness:.2f}"),
+        ("closest approach to the light", f"{dist.min():.3f} m"),
+        ("final distance to the light", f"{dist[-1]:.3f} m"),
+        ("episode", f"{total.task.steps} steps of {total.physics.control_dt:.4f} s, "
+                    f"{total.physics.substeps} physics substeps, {total.water.drag} drag"),
+    ]
+    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
+                     for k, v in summary)
+    figs = "\n".join(
+        f'<figure><img src="figures/{name}.png" alt="{name}"><figcaption>{cap}</figcaption>'
+        "</figure>" for name, cap in (
+            ("fitness", "best, mean and worst fitness per generation"),
+            ("actuators", "the elite's servo commands over steps 0-100 (fig. 8)"),
+            ("snapshots", "the elite every 150 steps, fixed camera (fig. 7)"),
+            ("trajectory", "the head's path, top and side views")))
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>aquaevo report: {html.escape(run_dir.name)}</title>
+<style>body{{font:14px system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
+color:#123}}
+table{{border-collapse:collapse}}th,td{{text-align:left;padding:3px 12px 3px 0}}
+figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}img{{max-width:100%}}
+figcaption{{font-size:12px;color:#456}}pre{{background:#f3f5f7;padding:1em;overflow:auto}}</style>
+</head><body>
+<h1>aquaevo run {html.escape(run_dir.name)}</h1>
+<p><a href="replay.html">watch the elite swim (replay.html)</a>
+{'&middot; <a href="elite.mp4">elite.mp4</a>' if (run_dir / 'elite.mp4').exists() else ''}</p>
+<table>{rows}</table>
+{figs}
+<h2>settings</h2><pre>{html.escape(config_text)}</pre>
+<p>history: <a href="{HISTORY}">{HISTORY}</a></p>
+</body></html>
+"""
+    path = run_dir / "report.html"
+    path.write_text(page)
+    return path
