@@ -25,9 +25,9 @@ def random_state(world, rng):
     return model, data
 
 
-@pytest.mark.parametrize("biases", [False, True])
-def test_single_control_step_equals_reference(rng, biases):
-    settings = replace(SETTINGS, brain=BrainConfig(biases=biases))
+@pytest.mark.parametrize(("biases", "normalize"), [(False, True), (True, True), (False, False)])
+def test_single_control_step_equals_reference(rng, biases, normalize):
+    settings = replace(SETTINGS, brain=BrainConfig(biases=biases, normalize=normalize))
     world = build_world(settings)
     sl = state_slices(3)
     for _ in range(20):

@@ -166,6 +166,24 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _analyze(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from aquaevo.analysis import analyze, format_analysis
+    from aquaevo.run import RunError, load_elite, saved_settings
+
+    run_dir = Path(args.dir)
+    try:
+        settings = saved_settings(run_dir).episode
+        genome, _ = load_elite(run_dir, settings.layout.size)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo analyze: error: {err}", file=sys.stderr)
+        return 2
+    result = analyze(genome, settings)
+    print(json.dumps(result, indent=2) if args.json else format_analysis(result))
+    return 0
+
+
 def _nonnegative_int(text: str) -> int:
     try:
         value = int(text)
@@ -235,6 +253,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "DIR/report.html")
     p.add_argument("dir", metavar="DIR", help="a run directory (finished or in progress)")
     p.set_defaults(func=_report)
+
+    p = sub.add_parser("analyze", help="measure the elite's swimming: distances, speed, "
+                       "timestep robustness, the travelling wave")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.set_defaults(func=_analyze)
     return parser
 
 

@@ -23,6 +23,7 @@ class BrainConfig:
     hidden: int | None = None  # hidden units; None: twice the inputs (the paper's 58)
     biases: bool = False  # the paper evolves weights only; biases are our switchable addition
     max_speed: float = 1000.0  # any |qvel| beyond this (m/s or rad/s) flags divergence
+    normalize: bool = True  # scale the inputs to ~[-1, 1] (a departure, see docs/creature.md)
 
     def __post_init__(self) -> None:
         for name in ("r_max", "omega_max", "max_speed"):
@@ -36,8 +37,10 @@ class BrainConfig:
                                         not 1 <= self.hidden <= 1024):
             raise ValueError(f"brain.hidden must be an integer in [1, 1024] or unset, got "
                              f"{self.hidden!r}")
-        if not isinstance(self.biases, bool):
-            raise ValueError(f"brain.biases must be true or false, got {self.biases!r}")
+        for name in ("biases", "normalize"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"brain.{name} must be true or false, got "
+                                 f"{getattr(self, name)!r}")
 
     def layout(self, n_actuators: int, n_sensors: int) -> GenomeLayout:
         n_in = 7 * n_actuators + 4 * n_sensors
@@ -52,6 +55,7 @@ class BrainConfig:
             "r_max": repr(self.r_max),
             "omega_max": repr(self.omega_max),
             "biases": "1" if self.biases else "0",
+            "normalize": "1" if self.normalize else "0",
             "max_speed": repr(self.max_speed),
         }
         if self.hidden is not None:

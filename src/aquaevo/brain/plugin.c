@@ -51,16 +51,18 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
+  "normalize",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
 typedef struct {
-  int nact, nsensor, nin, nhidden, nout, biases, substeps;
+  int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize;
   int nparam;
   mjtNum light[3], r_max, omega_max, max_speed;
   int act_dof[AB_MAX_ACT];      // the actuated hinge's dof
   int act_child[AB_MAX_ACT];    // body the joint moves
   int act_parent[AB_MAX_ACT];   // its parent body
+  mjtNum angle_scale[AB_MAX_ACT];  // rad: the joint's limit (pi if unlimited), with normalize
   int sensor_site[AB_MAX_SENSOR];
 } abConfig;
 
@@ -112,6 +114,11 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
                 name ? name : "(unnamed)", i);
     }
     c->act_dof[i] = m->jnt_dofadr[jnt];
+    c->angle_scale[i] = mjPI;
+    if (m->jnt_limited[jnt]) {
+      mjtNum lim = fmax(fabs(m->jnt_range[2 * jnt]), fabs(m->jnt_range[2 * jnt + 1]));
+      if (lim > 0) c->angle_scale[i] = lim;
+    }
     c->act_child[i] = m->jnt_bodyid[jnt];
     c->act_parent[i] = m->body_parentid[c->act_child[i]];
   }
@@ -161,6 +168,7 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
   c->omega_max = ab_number(m, instance, "omega_max", 4 * mjPI, 0);
   c->max_speed = ab_number(m, instance, "max_speed", 1000.0, 0);
   c->biases = ab_integer(m, instance, "biases", 0, 0, 1);
+  c->normalize = ab_integer(m, instance, "normalize", 1, 0, 1);
   c->nin = 7 * c->nact + 4 * c->nsensor;
   c->nout = 2 * c->nact;
   c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
@@ -191,10 +199,17 @@ static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, cons
     mjtNum wrel[3], wloc[3];
     for (int a = 0; a < 3; a++) wrel[a] = d->cvel[6 * ch + a] - d->cvel[6 * pa + a];
     mju_mulMatTVec3(wloc, d->xmat + 9 * ch, wrel);
-    for (int a = 0; a < 3; a++) x[k++] = rotvec[a];
-    for (int a = 0; a < 3; a++) x[k++] = wloc[a];
+    // normalize: angles over the joint's limit, angular velocities over r_max (both ~[-1, 1])
+    mjtNum sa = c->normalize ? 1 / c->angle_scale[i] : 1;
+    mjtNum sw = c->normalize && c->r_max > 0 ? 1 / c->r_max : 1;
+    for (int a = 0; a < 3; a++) x[k++] = rotvec[a] * sa;
+    for (int a = 0; a < 3; a++) x[k++] = wloc[a] * sw;
   }
-  for (int i = 0; i < c->nact; i++) x[k++] = phi[i];
+  for (int i = 0; i < c->nact; i++) {
+    // normalize: the phase wrapped to [-pi, pi), over pi
+    x[k++] = c->normalize ? (phi[i] - 2 * mjPI * floor(phi[i] / (2 * mjPI) + 0.5)) / mjPI
+                          : phi[i];
+  }
   for (int j = 0; j < c->nsensor; j++) {
     int site = c->sensor_site[j];
     int body = m->site_bodyid[site];

@@ -42,9 +42,12 @@ def _conj(q: np.ndarray) -> np.ndarray:
 
 def network_inputs_reference(
     model: mujoco.MjModel, data: mujoco.MjData, phi: np.ndarray, sensors: list[int],
-    light: np.ndarray,
+    light: np.ndarray, config: BrainConfig | None = None,
 ) -> np.ndarray:
-    """The network's inputs (table 1) at the current state, (7 n_act + 4 n_sensor,)."""
+    """The network's inputs (table 1) at the current state, (7 n_act + 4 n_sensor,); with
+    ``config.normalize`` angles over the joint's limit, angular velocities over r_max, phases
+    wrapped to [-pi, pi) over pi."""
+    config = config or BrainConfig()
     x = []
     for i in range(model.nu):
         joint = model.actuator_trnid[i, 0]
@@ -52,12 +55,17 @@ def network_inputs_reference(
         parent = model.body_parentid[child]
         rel = _quat_mul(_conj(data.xquat[parent]), data.xquat[child])
         rest = _quat_mul(_conj(model.body_quat[child]), rel)
-        x.extend(_rotation_vector(rest))
+        limit = np.max(np.abs(model.jnt_range[joint])) if model.jnt_limited[joint] else 0.0
+        sa = 1 / (limit if limit > 0 else np.pi) if config.normalize else 1.0
+        sw = 1 / config.r_max if config.normalize else 1.0
+        x.extend(_rotation_vector(rest) * sa)
         w = np.zeros((2, 6))
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, child, w[0], 0)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, parent, w[1], 0)
-        x.extend(data.xmat[child].reshape(3, 3).T @ (w[0, :3] - w[1, :3]))
-    x.extend(phi)
+        x.extend(data.xmat[child].reshape(3, 3).T @ (w[0, :3] - w[1, :3]) * sw)
+    phi = np.asarray(phi, dtype=float)
+    x.extend((phi - 2 * np.pi * np.floor(phi / (2 * np.pi) + 0.5)) / np.pi
+             if config.normalize else phi)
     for site in sensors:
         body = model.site_bodyid[site]
         local = data.xmat[body].reshape(3, 3).T @ (light - data.site_xpos[site])
@@ -74,7 +82,7 @@ def control_step_reference(
     """One control step from the current state and oscillator ``phase`` (n_act,): the network's
     outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase."""
     p = layout.unpack(genome)
-    x = network_inputs_reference(model, data, p["phi"], sensors, light)
+    x = network_inputs_reference(model, data, p["phi"], sensors, light, config)
     hidden = np.tanh(x @ p["W1"] + p["b1"])
     out = np.tanh(hidden @ p["W2"] + p["b2"])
     R = config.r_max * 0.5 * (out[0::2] + 1)

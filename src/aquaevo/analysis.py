@@ -1,0 +1,155 @@
+"""``aquaevo analyze``: quantitative measures of an evolved swimmer (the paper's future work).
+
+Every measure re-simulates the elite with the evaluation's model (``aquaevo.evaluate.record``):
+
+- ``fitness``: eq. (4) of the re-simulated elite;
+- ``motionless_fitness``: eq. (4) of the same creature whose servos are all commanded 0 rad/s
+  (zero actuator output), same steps: the score of not swimming at all;
+- ``min_distance_m``, ``final_distance_m``: the mean distance of the two sensors to the light,
+  smallest over the episode and at its end;
+- ``speed_to_light_mps``: the mean speed towards the light, (d(0) - d(end)) / episode duration, d
+  the mean sensor distance;
+- ``fitness_half_dt``: eq. (4) re-simulated at half the physics timestep (a real gait survives it);
+- ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's; an
+  output's amplitude is sqrt(2) x the standard deviation of its servo command (rad/s), which is A
+  for a sinusoid of amplitude A;
+- ``wave``: the travelling wave of the joint angles (below).
+
+The wave measure. The joint angles theta_i(t) (front joint first), each less its mean, are
+projected on e^(-i 2 pi f t): ``frequency_hz`` is the f in [0.1, 5] Hz (grid of 0.001 Hz) that
+maximises the summed power sum_i |c_i(f)|^2 (a 0.005 Hz grid, refined to 0.0002 Hz around
+its peak); ``amplitude_rad[i]`` = 2 |c_i(f)| / N (the amplitude
+of joint i's component at that frequency, rad); its phase is phi_i = arg c_i(f). The lag between
+neighbouring joints is ``phase_lag_rad[i]`` = wrap(phi_i - phi_i+1) in (-pi, pi]: positive when
+joint i leads joint i + 1, i.e. when the wave runs from head to tail (theta_i = A sin(2 pi f t - i
+lag) gives exactly that lag). ``direction`` is ``head_to_tail`` when every lag between joints that
+move (amplitude >= 0.05 rad) lies in (0.15, pi - 0.15), ``tail_to_head`` when every one lies in
+(-pi + 0.15, -0.15), and ``none`` otherwise (a standing wave, an anti-phase flap, fewer than two
+moving neighbours, or mixed signs). A lag involving a joint that does not move is reported as
+null.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+
+from aquaevo.evaluate import record
+from aquaevo.task.world import EpisodeSettings, build_world
+
+MIN_AMPLITUDE = 0.05  # rad: a joint moving less is "not moving" for the wave's direction
+LAG_MARGIN = 0.15  # rad: lags within this of 0 or pi give no direction
+FREQ_RANGE = (0.1, 5.0)  # Hz, searched on a 0.005 Hz grid, then refined to 0.0002 Hz
+
+
+def travelling_wave(angles: np.ndarray, dt: float) -> dict:
+    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s; see the module."""
+    angles = np.asarray(angles, dtype=float)
+    x = angles - angles.mean(axis=0)
+    t = np.arange(len(x)) * dt
+
+    def peak(grid):
+        coef = np.exp(-2j * np.pi * grid[:, None] * t[None, :]) @ x  # (F, n)
+        k = int(np.argmax(np.sum(np.abs(coef) ** 2, axis=1)))
+        return grid[k], coef[k]
+
+    f0, _ = peak(np.arange(FREQ_RANGE[0], FREQ_RANGE[1] + 1e-9, 0.005))
+    lo, hi = max(FREQ_RANGE[0], f0 - 0.005), min(FREQ_RANGE[1], f0 + 0.005)
+    frequency, c = peak(np.arange(lo, hi + 1e-12, 0.0002))
+    amplitude = 2 * np.abs(c) / len(x)
+    phase = np.angle(c)
+    lags: list[float | None] = []
+    for i in range(len(c) - 1):
+        if amplitude[i] >= MIN_AMPLITUDE and amplitude[i + 1] >= MIN_AMPLITUDE:
+            lag = (phase[i] - phase[i + 1] + np.pi) % (2 * np.pi) - np.pi
+            lags.append(float(np.pi if lag == -np.pi else lag))
+        else:
+            lags.append(None)
+    known = [lag for lag in lags if lag is not None]
+    if known and all(LAG_MARGIN < lag < np.pi - LAG_MARGIN for lag in known):
+        direction = "head_to_tail"
+    elif known and all(-np.pi + LAG_MARGIN < lag < -LAG_MARGIN for lag in known):
+        direction = "tail_to_head"
+    else:
+        direction = "none"
+    return {"direction": direction, "phase_lag_rad": lags, "frequency_hz": float(frequency),
+            "amplitude_rad": [float(a) for a in amplitude]}
+
+
+def output_amplitude(command: np.ndarray) -> np.ndarray:
+    """sqrt(2) x standard deviation of each servo command (T, n) -> (n,) rad/s."""
+    return math.sqrt(2) * np.std(command, axis=0)
+
+
+def motionless_fitness(settings: EpisodeSettings) -> float:
+    """Eq. (4) for the creature with every servo commanded 0 rad/s, same steps."""
+    world = build_world(settings, brain=False)
+    model, data = world.model, mujoco.MjData(world.model)
+    light = np.array(settings.task.light)
+    total = 0.0
+    for t in range(settings.task.steps + 1):
+        mujoco.mj_forward(model, data)
+        total += float(np.linalg.norm(data.site_xpos[list(world.sensor_sites)] - light,
+                                      axis=1).sum())
+        if t < settings.task.steps:
+            mujoco.mj_step(model, data, nstep=settings.physics.substeps)
+    return total
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
+    """Every measure of the module docstring for one genome (JSON-able; no NaN: unknown values
+    are null)."""
+    world = build_world(settings)
+    rec = record(genome, world=world)
+    light = np.array(settings.task.light)
+    dist = np.linalg.norm(rec.sensor_pos - light, axis=2).mean(axis=1)
+    duration = settings.task.steps * settings.physics.control_dt
+    half = replace(settings, physics=replace(settings.physics,
+                                             substeps=2 * settings.physics.substeps))
+    fine = record(genome, world=build_world(half))
+    amp = output_amplitude(rec.target)
+    activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
+    return {
+        "fitness": _finite_or_none(rec.fitness),
+        "motionless_fitness": motionless_fitness(settings),
+        "min_distance_m": float(dist.min()),
+        "final_distance_m": float(dist[-1]),
+        "speed_to_light_mps": float((dist[0] - dist[-1]) / duration),
+        "fitness_half_dt": _finite_or_none(fine.fitness),
+        "rear_to_front_activity": _finite_or_none(activity),
+        "wave": travelling_wave(rec.joint_angle, settings.physics.control_dt),
+        "output_amplitude_rad_s": [float(a) for a in amp],
+        "diverged": rec.diverged,
+    }
+
+
+def format_analysis(a: dict) -> str:
+    def num(x, fmt):
+        return "n/a" if x is None else format(x, fmt)
+
+    w = a["wave"]
+    lags = ", ".join("n/a" if v is None else f"{v:+.2f}" for v in w["phase_lag_rad"])
+    ratio = (a["fitness"] / a["motionless_fitness"]) if a["fitness"] is not None else None
+    change = (abs(a["fitness_half_dt"] - a["fitness"]) / a["fitness"]
+              if a["fitness"] is not None and a["fitness_half_dt"] is not None else None)
+    return "\n".join([
+        f"fitness                 {num(a['fitness'], '.2f')}   "
+        f"(motionless {a['motionless_fitness']:.2f}; ratio {num(ratio, '.3f')})",
+        f"fitness at dt/2         {num(a['fitness_half_dt'], '.2f')}   "
+        f"(change {num(change and 100 * change, '.2f')} %)",
+        f"distance to the light   closest {a['min_distance_m']:.3f} m, "
+        f"final {a['final_distance_m']:.3f} m",
+        f"speed towards the light {a['speed_to_light_mps']:.3f} m/s",
+        f"rear / front activity   {num(a['rear_to_front_activity'], '.3f')}   "
+        f"(output amplitudes {', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
+        "rad/s, front to rear)",
+        f"wave                    {w['direction']}, {w['frequency_hz']:.3f} Hz, lags [{lags}] "
+        f"rad, amplitudes [{', '.join(f'{v:.2f}' for v in w['amplitude_rad'])}] rad",
+    ])

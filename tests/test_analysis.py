@@ -1,0 +1,86 @@
+"""`aquaevo analyze`: the wave measure on synthetic travelling waves, and the measures' contract."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aquaevo.analysis import output_amplitude, travelling_wave
+
+DT = 1 / 60
+T = np.arange(901) * DT
+
+
+def wave(lag, freq=1.3, amps=(0.6, 0.5, 0.4), phase0=0.7, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    cols = [a * np.sin(2 * np.pi * freq * T - i * lag + phase0) + 0.2 * i
+            for i, a in enumerate(amps)]
+    return np.stack(cols, axis=1) + noise * rng.normal(size=(len(T), len(amps)))
+
+
+@pytest.mark.parametrize("lag", [0.4, 1.0, 2.5])
+def test_head_to_tail_wave_of_known_lag(lag):
+    w = travelling_wave(wave(lag), DT)
+    assert w["direction"] == "head_to_tail"
+    np.testing.assert_allclose(w["phase_lag_rad"], [lag, lag], atol=0.02)
+    assert w["frequency_hz"] == pytest.approx(1.3, abs=0.002)
+    np.testing.assert_allclose(w["amplitude_rad"], [0.6, 0.5, 0.4], rtol=0.02)
+
+
+@pytest.mark.parametrize("lag", [-0.5, -1.8])
+def test_tail_to_head_wave(lag):
+    w = travelling_wave(wave(lag, freq=0.8), DT)
+    assert w["direction"] == "tail_to_head"
+    np.testing.assert_allclose(w["phase_lag_rad"], [lag, lag], atol=0.02)
+    assert w["frequency_hz"] == pytest.approx(0.8, abs=0.002)
+
+
+def test_standing_and_antiphase_waves_have_no_direction():
+    assert travelling_wave(wave(0.0), DT)["direction"] == "none"
+    assert travelling_wave(wave(np.pi), DT)["direction"] == "none"
+    mixed = wave(0.8)
+    mixed[:, 2] = 0.4 * np.sin(2 * np.pi * 1.3 * T + 0.7)  # back in phase with joint 0:
+    # lags +0.8 then -0.8, mixed signs
+    assert travelling_wave(mixed, DT)["direction"] == "none"
+
+
+def test_noise_and_a_silent_rear_joint():
+    w = travelling_wave(wave(1.1, noise=0.05), DT)
+    assert w["direction"] == "head_to_tail"
+    np.testing.assert_allclose(w["phase_lag_rad"], [1.1, 1.1], atol=0.05)
+    silent = travelling_wave(wave(1.1, amps=(0.6, 0.5, 0.0)), DT)
+    assert silent["phase_lag_rad"][1] is None  # the rear joint does not move: no lag
+    assert silent["direction"] == "head_to_tail"
+    assert silent["amplitude_rad"][2] < 1e-9
+
+
+def test_output_amplitude_of_a_sinusoid_is_its_amplitude():
+    cmd = np.stack([3.0 * np.sin(2 * np.pi * 1.5 * T), 0.0 * T], axis=1)
+    np.testing.assert_allclose(output_amplitude(cmd), [3.0, 0.0], atol=0.01)
+
+
+@pytest.mark.slow
+def test_analyze_cli_contract(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n"
+                   "[task]\nsteps = 120\n[run]\ngenerations = 2\n")
+    subprocess.run([sys.executable, "-m", "aquaevo.cli", "evolve", "--config", cfg, "--out",
+                    tmp_path / "r", "--quiet"], check=True)
+    out = subprocess.run([sys.executable, "-m", "aquaevo.cli", "analyze", tmp_path / "r",
+                          "--json"], capture_output=True, text=True, check=True)
+    doc = json.loads(out.stdout)
+    for key in ("fitness", "motionless_fitness", "min_distance_m", "final_distance_m",
+                "speed_to_light_mps", "fitness_half_dt", "rear_to_front_activity", "wave"):
+        assert key in doc, key
+    assert set(doc["wave"]) == {"direction", "phase_lag_rad", "frequency_hz", "amplitude_rad"}
+    assert doc["wave"]["direction"] in ("head_to_tail", "tail_to_head", "none")
+    assert len(doc["wave"]["phase_lag_rad"]) == 2 and len(doc["wave"]["amplitude_rad"]) == 3
+    with np.load(tmp_path / "r" / "elite.npz") as z:
+        assert doc["fitness"] == float(z["fitness"])  # the same code path, bit for bit
+    assert doc["min_distance_m"] <= doc["final_distance_m"]
+    assert 0 < doc["motionless_fitness"] < 2 * 121 * 5.5
+    text = subprocess.run([sys.executable, "-m", "aquaevo.cli", "analyze", tmp_path / "r"],
+                          capture_output=True, text=True, check=True).stdout
+    assert "wave" in text and "motionless" in text
