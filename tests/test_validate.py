@@ -59,3 +59,23 @@ def test_cli_human_readable_and_bad_flag():
     bad = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--jsn"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unrecognized arguments: --jsn" in bad.stderr
+
+
+def test_validate_checks_a_runs_elite_one_by_one(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n"
+                   "[task]\nsteps = 120\n[run]\ngenerations = 2\n")
+    subprocess.run([sys.executable, "-m", "aquaevo.cli", "evolve", "--config", cfg, "--out",
+                    tmp_path / "r", "--quiet"], check=True)
+    out = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--json", "--run",
+                          tmp_path / "r"], capture_output=True, text=True)
+    doc = json.loads(out.stdout)
+    names = [c["name"] for c in doc["checks"]]
+    assert "creature_elite_r_0_fitness_at_half_dt" in names
+    elite = next(c for c in doc["checks"] if c["name"] == "creature_elite_r_0_fitness_at_half_dt")
+    assert elite["rel_error"] == pytest.approx(
+        abs(elite["measured"] - elite["expected"]) / elite["expected"])
+    assert out.returncode == (0 if doc["passed"] else 1)
+    bad = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--run",
+                          tmp_path / "nothing"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "holds no run" in bad.stderr

@@ -8,9 +8,14 @@ import sys
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from aquaevo.run import RunError
     from aquaevo.validate import format_table, run_checks, summary
 
-    checks = run_checks()
+    try:
+        checks = run_checks(runs=tuple(args.run or ()))
+    except (RunError, ValueError) as err:
+        print(f"aquaevo validate: error: {err}", file=sys.stderr)
+        return 2
     doc = summary(checks)
     if args.json:
         print(json.dumps(doc, indent=2))
@@ -215,6 +220,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("validate", help="run closed-form physics checks through MuJoCo")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--run", metavar="DIR", action="append",
+                   help="also check this run's elite (fitness within 3 %% at half the timestep, "
+                        "joint speeds); repeatable")
     p.set_defaults(func=_validate)
     p = sub.add_parser("bench", help="measure simulation throughput (ratios taken in one run)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")

@@ -6,8 +6,10 @@ from aquaevo.water.checks import Check, all_checks
 from aquaevo.water.config import WaterConfig
 
 
-def run_checks(water: WaterConfig | None = None, *, creature: bool = True) -> list[Check]:
-    """Run every check (the water's closed forms, then the creature's) and return the results."""
+def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
+               runs: tuple = ()) -> list[Check]:
+    """Run every check (the water's closed forms, then the creature's, then each given run
+    directory's elite, one by one, at that run's own settings) and return the results."""
     checks = [thunk() for thunk in all_checks(water)]
     if creature:
         from aquaevo.task.world import EpisodeSettings
@@ -15,6 +17,16 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True) -> li
 
         settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
         checks += creature_checks(random_genomes(settings), settings)
+    for run_dir in runs:
+        from pathlib import Path
+
+        from aquaevo.run import load_elite, saved_settings
+        from aquaevo.validate_creature import creature_checks
+
+        settings = saved_settings(Path(run_dir)).episode
+        genome, _ = load_elite(Path(run_dir), settings.layout.size)
+        checks += creature_checks(genome[None], settings, label=f"elite_{Path(run_dir).name}_",
+                                  per_genome=True)
     return checks
 
 
