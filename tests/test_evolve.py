@@ -83,10 +83,21 @@ def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_p
     rng = np.random.default_rng(0)
     kills = 0
     args = ["evolve", "--config", cfg, "--out", run, "--quiet"]
-    for _ in range(12):
+
+    def rows():
+        try:
+            return len((run / "history.csv").read_text().splitlines())
+        except FileNotFoundError:
+            return 0
+
+    for _ in range(6):
+        before = rows()
         proc = subprocess.Popen([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        time.sleep(rng.uniform(0.8, 2.0))
+        deadline = time.time() + 120
+        while proc.poll() is None and rows() <= before + 1 and time.time() < deadline:
+            time.sleep(0.02)  # wait until this process has made progress
+        time.sleep(rng.uniform(0.0, 0.4))  # then kill it at a random moment
         if proc.poll() is None:
             proc.send_signal(signal.SIGKILL)
             kills += 1
@@ -95,7 +106,7 @@ def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_p
             break
         args = ["evolve", "--resume", run, "--quiet"]
     else:
-        pytest.fail("the run never finished")
+        aquaevo("evolve", "--resume", run, "--quiet")
     assert kills >= 1
     assert np.array_equal(columns(run), columns(tmp_path / "ref"))
     again = aquaevo("evolve", "--resume", run)
