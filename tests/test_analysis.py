@@ -54,6 +54,16 @@ def test_noise_and_a_silent_rear_joint():
     assert silent["phase_lag_rad"][1] is None  # the rear joint does not move: no lag
     assert silent["direction"] == "head_to_tail"
     assert silent["amplitude_rad"][2] < 1e-9
+    # a front joint that barely moves (3 degrees beside 40-50) in anti-phase is noise, not wave
+    weak = wave(1.2, amps=(0.06, 0.7, 0.85))
+    weak[:, 0] = 0.06 * np.sin(2 * np.pi * 1.3 * T + 0.7 + np.pi)
+    w = travelling_wave(weak, DT)
+    assert w["phase_lag_rad"][0] is None and w["phase_lag_rad"][1] == pytest.approx(1.2, abs=0.02)
+    assert w["direction"] == "head_to_tail"
+    # but a real anti-phase front joint does decide it
+    strong = weak.copy()
+    strong[:, 0] *= 10
+    assert travelling_wave(strong, DT)["direction"] == "none"
 
 
 def test_output_amplitude_of_a_sinusoid_is_its_amplitude():

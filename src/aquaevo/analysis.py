@@ -22,11 +22,14 @@ its peak); ``amplitude_rad[i]`` = 2 |c_i(f)| / N (the amplitude
 of joint i's component at that frequency, rad); its phase is phi_i = arg c_i(f). The lag between
 neighbouring joints is ``phase_lag_rad[i]`` = wrap(phi_i - phi_i+1) in (-pi, pi]: positive when
 joint i leads joint i + 1, i.e. when the wave runs from head to tail (theta_i = A sin(2 pi f t - i
-lag) gives exactly that lag). ``direction`` is ``head_to_tail`` when every lag between joints that
-move (amplitude >= 0.05 rad) lies in (0.15, pi - 0.15), ``tail_to_head`` when every one lies in
-(-pi + 0.15, -0.15), and ``none`` otherwise (a standing wave, an anti-phase flap, fewer than two
-moving neighbours, or mixed signs). A lag involving a joint that does not move is reported as
-null.
+lag) gives exactly that lag). A joint *moves* when its amplitude is at least 0.05 rad and at least
+a quarter of the largest joint amplitude (the phase of a joint that barely moves is noise: an
+evolved gait that holds its front joint to 3 degrees while the others swing 40-50 degrees would
+otherwise have its direction decided by that noise). ``direction`` is ``head_to_tail`` when every
+lag between neighbouring joints that move lies in (0.15, pi - 0.15), ``tail_to_head`` when every
+one lies in (-pi + 0.15, -0.15), and ``none`` otherwise (a standing wave, an anti-phase flap,
+fewer than two moving neighbours, or mixed signs). A lag involving a joint that does not move is
+reported as null.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from aquaevo.evaluate import record
 from aquaevo.task.world import EpisodeSettings, build_world
 
 MIN_AMPLITUDE = 0.05  # rad: a joint moving less is "not moving" for the wave's direction
+MIN_RELATIVE_AMPLITUDE = 0.25  # nor is one moving less than this fraction of the largest
 LAG_MARGIN = 0.15  # rad: lags within this of 0 or pi give no direction
 FREQ_RANGE = (0.1, 5.0)  # Hz, searched on a 0.005 Hz grid, then refined to 0.0002 Hz
 
@@ -61,9 +65,10 @@ def travelling_wave(angles: np.ndarray, dt: float) -> dict:
     frequency, c = peak(np.arange(lo, hi + 1e-12, 0.0002))
     amplitude = 2 * np.abs(c) / len(x)
     phase = np.angle(c)
+    moving = (amplitude >= MIN_AMPLITUDE) & (amplitude >= MIN_RELATIVE_AMPLITUDE * amplitude.max())
     lags: list[float | None] = []
     for i in range(len(c) - 1):
-        if amplitude[i] >= MIN_AMPLITUDE and amplitude[i + 1] >= MIN_AMPLITUDE:
+        if moving[i] and moving[i + 1]:
             lag = (phase[i] - phase[i + 1] + np.pi) % (2 * np.pi) - np.pi
             lags.append(float(np.pi if lag == -np.pi else lag))
         else:
