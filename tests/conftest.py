@@ -41,6 +41,13 @@ def random_water_spec(rng: np.random.Generator, *, nbody: int = 3, meshes: bool 
     return spec
 
 
+def small_run_config(steps: int = 120, generations: int = 2) -> str:
+    """A TOML config for a run small enough for a test: population 8 (2 elite, 2 parents,
+    2 random), short episodes."""
+    return (f"[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n"
+            f"[task]\nsteps = {steps}\n[run]\ngenerations = {generations}\n")
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -9,6 +9,8 @@ import pytest
 
 from aquaevo.analysis import output_amplitude, travelling_wave
 
+from conftest import small_run_config
+
 DT = 1 / 60
 T = np.arange(901) * DT
 
@@ -74,8 +76,7 @@ def test_output_amplitude_of_a_sinusoid_is_its_amplitude():
 @pytest.mark.slow
 def test_analyze_cli_contract(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n"
-                   "[task]\nsteps = 120\n[run]\ngenerations = 2\n")
+    cfg.write_text(small_run_config())
     subprocess.run([sys.executable, "-m", "aquaevo.cli", "evolve", "--config", cfg, "--out",
                     tmp_path / "r", "--quiet"], check=True)
     out = subprocess.run([sys.executable, "-m", "aquaevo.cli", "analyze", tmp_path / "r",

@@ -15,18 +15,9 @@ from aquaevo.run import load_elite, saved_settings
 from aquaevo.task.world import build_world
 
 from browser import Browser, chromium_path
+from conftest import small_run_config
 
-CONFIG = """
-[ga]
-population = 8
-elite = 2
-parents = 2
-random = 2
-[task]
-steps = 120
-[run]
-generations = 3
-"""
+CONFIG = small_run_config(steps=120, generations=3)
 
 
 def aquaevo(*args, check=True):

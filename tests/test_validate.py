@@ -11,6 +11,8 @@ from aquaevo.validate import run_checks, summary
 from aquaevo.water import WaterConfig
 from aquaevo.water.checks import all_checks, cube_edge_on_terminal, plate_decay
 
+from conftest import small_run_config
+
 
 @pytest.mark.parametrize("index", range(len(all_checks())))
 def test_closed_form_check_passes(index):
@@ -63,8 +65,7 @@ def test_cli_human_readable_and_bad_flag():
 
 def test_validate_checks_a_runs_elite_one_by_one(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n"
-                   "[task]\nsteps = 120\n[run]\ngenerations = 2\n")
+    cfg.write_text(small_run_config())
     subprocess.run([sys.executable, "-m", "aquaevo.cli", "evolve", "--config", cfg, "--out",
                     tmp_path / "r", "--quiet"], check=True)
     out = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--json", "--run",

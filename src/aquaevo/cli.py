@@ -145,22 +145,33 @@ def _replay(args: argparse.Namespace) -> int:
     return status
 
 
+class _Refused(Exception):
+    """A user error already reported on stderr."""
+
+
+def _run_elite(command: str, run_dir):
+    """(episode settings, elite genome, its info) of a run directory, or _Refused."""
+    from aquaevo.run import RunError, load_elite, saved_settings
+
+    try:
+        settings = saved_settings(run_dir).episode
+        genome, info = load_elite(run_dir, settings.layout.size)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
+        raise _Refused from None
+    return settings, genome, info
+
+
 def _report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.evaluate import record
     from aquaevo.replay import replay_data, write_replay_html
     from aquaevo.report import write_report
-    from aquaevo.run import RunError, load_elite, saved_settings
     from aquaevo.task.world import build_world
 
     run_dir = Path(args.dir)
-    try:
-        settings = saved_settings(run_dir).episode
-        genome, info = load_elite(run_dir, settings.layout.size)
-    except (RunError, ValueError) as err:
-        print(f"aquaevo report: error: {err}", file=sys.stderr)
-        return 2
+    settings, genome, info = _run_elite("report", run_dir)
     world = build_world(settings)
     rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
     if not (run_dir / "replay.html").exists():
@@ -175,15 +186,8 @@ def _analyze(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.analysis import analyze, format_analysis
-    from aquaevo.run import RunError, load_elite, saved_settings
 
-    run_dir = Path(args.dir)
-    try:
-        settings = saved_settings(run_dir).episode
-        genome, _ = load_elite(run_dir, settings.layout.size)
-    except (RunError, ValueError) as err:
-        print(f"aquaevo analyze: error: {err}", file=sys.stderr)
-        return 2
+    settings, genome, _ = _run_elite("analyze", Path(args.dir))
     result = analyze(genome, settings)
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))
     return 0
@@ -274,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except _Refused:
+        return 2
     except BrokenPipeError:  # e.g. `aquaevo analyze DIR | head`: the reader left, not an error
         sys.stderr.close()
         return 0
