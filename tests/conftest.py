@@ -25,9 +25,22 @@ def random_water_spec(rng: np.random.Generator, *, nbody: int = 3, meshes: bool 
         for i in range(2):
             spec.add_mesh(name=f"hull{i}", uservert=(rng.normal(size=(12, 3)) * [0.3, 0.2, 0.1])
                           .ravel().tolist())
-    for _ in range(nbody):
-        body = spec.worldbody.add_body(pos=rng.normal(size=3), quat=rng.normal(size=4))
-        body.add_freejoint()
+    parents = []
+    for k in range(nbody):
+        if k and rng.random() < 0.5:  # a child in a chain: hinge, slide, ball or welded
+            parent = parents[rng.integers(len(parents))]
+            body = parent.add_body(pos=rng.normal(size=3) * 0.4, quat=rng.normal(size=4))
+            kind = rng.integers(4)
+            if kind == 0:
+                body.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=rng.normal(size=3))
+            elif kind == 1:
+                body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=rng.normal(size=3))
+            elif kind == 2:
+                body.add_joint(type=mujoco.mjtJoint.mjJNT_BALL)
+        else:
+            body = spec.worldbody.add_body(pos=rng.normal(size=3), quat=rng.normal(size=4))
+            body.add_freejoint()
+        parents.append(body)
         for _ in range(rng.integers(1, 4)):
             kind = rng.choice([BOX, SPHERE, MESH] if meshes else [BOX, SPHERE])
             geom = body.add_geom(type=kind, pos=rng.normal(size=3) * 0.3, quat=rng.normal(size=4),
