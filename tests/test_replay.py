@@ -106,11 +106,15 @@ def test_report_works_on_a_run_in_progress(run_dir, tmp_path):
 @pytest.mark.skipif(chromium_path() is None,
                     reason="chromium is not installed (make setup installs Debian's chromium "
                            "when run as root)")
-def test_replay_page_draws_and_plays_in_headless_chromium(run_dir):
+def test_replay_page_draws_and_plays_in_headless_chromium(tmp_path):
+    # a 10 s episode, so that a slow page load cannot reach its end before the screenshots
+    (tmp_path / "long.toml").write_text(small_run_config(steps=600, generations=1))
+    run_dir = tmp_path / "long"
+    aquaevo("evolve", "--config", tmp_path / "long.toml", "--out", run_dir, "--quiet")
     aquaevo("replay", run_dir)
     browser = Browser()
     try:
-        browser.open((run_dir / "replay.html").as_uri(), wait=0.6)  # the episode lasts 2 s
+        browser.open((run_dir / "replay.html").as_uri(), wait=0.6)
         first = iio.imread(browser.screenshot())
         frame1 = browser.evaluate("window.__replayFrame")
         browser.pump(0.6)
@@ -124,5 +128,5 @@ def test_replay_page_draws_and_plays_in_headless_chromium(run_dir):
     assert [u for u in browser.requests if not u.startswith("file:")] == []  # offline
     canvas = first[:500, :, :3].astype(float)
     assert canvas.std() > 10  # not blank
-    assert frame2 > frame1 >= 0  # it plays by itself
+    assert 600 > frame2 > frame1 >= 0  # it plays by itself
     assert not np.array_equal(first, second)
