@@ -18,6 +18,8 @@ import numpy as np
 from mujoco import rollout
 
 from aquaevo.evaluate import Evaluator
+from aquaevo.optim.ga import GASettings
+from aquaevo.run import experiment_sampler
 from aquaevo.task.world import EpisodeSettings, build_spec, build_world
 
 # the keys of `aquaevo bench --json` (a contract)
@@ -28,12 +30,11 @@ KEYS = (
 )
 
 
-def initial_genome(size: int, n_act: int, rng: np.random.Generator, sigma: float = 0.5
-                   ) -> np.ndarray:
-    """A genome from the GA's initial distribution: weights N(0, sigma^2), phases U[0, 2 pi)."""
-    genome = rng.normal(0.0, sigma, size)
-    genome[-n_act:] = rng.uniform(0.0, 2 * np.pi, n_act)
-    return genome
+def initial_genome(size: int, n_act: int, rng: np.random.Generator,
+                   sigma: float = GASettings().init_sigma) -> np.ndarray:
+    """One genome from the GA's initial distribution (the sampler a run uses): weights
+    N(0, sigma^2), phases U[0, 2 pi)."""
+    return experiment_sampler(n_act, sigma)(rng, 1, size)[0]
 
 
 def _builtin_fluid_model(settings: EpisodeSettings) -> mujoco.MjModel:

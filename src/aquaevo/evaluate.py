@@ -27,6 +27,11 @@ _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQ
                  mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
+def _warned(data: mujoco.MjData) -> bool:
+    """MuJoCo flagged a bad qpos, qvel or qacc in this simulation."""
+    return any(data.warning[int(w)].number for w in _BAD_WARNINGS)
+
+
 @dataclass(frozen=True)
 class Evaluation:
     fitness: np.ndarray  # (P,) eq. (4), +inf where diverged
@@ -134,7 +139,7 @@ def evaluate_serial(genome: np.ndarray, world: World) -> float:
     mujoco.mj_forward(model, data)
     s = state_slices(world.settings.creature.n_actuators)
     state = data.plugin_state[world.brain_state]
-    if state[s["diverged"]] or any(data.warning[int(w)].number for w in _BAD_WARNINGS):
+    if state[s["diverged"]] or _warned(data):
         return float("inf")
     return float(state[s["fitness"]])
 
@@ -198,7 +203,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         if t < T - 1:
             mujoco.mj_step(model, data, nstep=s.physics.substeps)
     st = data.plugin_state[world.brain_state]
-    diverged = bool(st[sl["diverged"]]) or any(data.warning[int(w)].number for w in _BAD_WARNINGS)
+    diverged = bool(st[sl["diverged"]]) or _warned(data)
     return Recording(**{k: np.array(v) for k, v in out.items()},
                      fitness=float("inf") if diverged else float(st[sl["fitness"]]),
                      diverged=diverged, body_names=names,
