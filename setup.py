@@ -27,6 +27,7 @@ def plugin(name: str) -> Extension:
     return Extension(
         f"aquaevo.{name}._plugin",
         sources=[f"src/aquaevo/{name}/plugin.c"],
+        depends=sorted(str(h) for h in Path(f"src/aquaevo/{name}").glob("*.h")),
         include_dirs=[str(MUJOCO_DIR / "include")],
         # IEEE arithmetic as written (no -ffast-math: results must equal the NumPy twins and be
         # reproducible); -fexceptions so that mju_error, which the Python bindings turn into a C++

@@ -83,8 +83,13 @@ def test_analyze_cli_contract(tmp_path):
                           "--json"], capture_output=True, text=True, check=True)
     doc = json.loads(out.stdout)
     for key in ("fitness", "motionless_fitness", "min_distance_m", "final_distance_m",
-                "speed_to_light_mps", "fitness_half_dt", "rear_to_front_activity", "wave"):
+                "speed_to_light_mps", "fitness_half_dt", "fitness_quarter_dt",
+                "timestep_converged", "rear_to_front_activity", "wave"):
         assert key in doc, key
+    # the criterion: both refinements within 3 % of f(dt)
+    changes = [abs(doc[k] - doc["fitness"]) / doc["fitness"]
+               for k in ("fitness_half_dt", "fitness_quarter_dt")]
+    assert doc["timestep_converged"] == (max(changes) <= 0.03)
     assert set(doc["wave"]) == {"direction", "phase_lag_rad", "frequency_hz", "amplitude_rad"}
     assert doc["wave"]["direction"] in ("head_to_tail", "tail_to_head", "none")
     assert len(doc["wave"]["phase_lag_rad"]) == 2 and len(doc["wave"]["amplitude_rad"]) == 3

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aquaevo.brain import BrainConfig, control_step_reference
-from aquaevo.brain.reference import state_slices
+from aquaevo.brain.reference import servo_commands_reference, state_slices
 from aquaevo.task import EpisodeSettings, build_world
 from aquaevo.task.world import build_spec
 from aquaevo.validate_creature import random_genomes
@@ -43,7 +43,48 @@ def test_single_control_step_equals_reference(rng, biases, normalize):
         st = data.plugin_state[world.brain_state]
         for key in ("R", "Omega", "target", "phase_next"):
             np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
-        np.testing.assert_array_equal(data.ctrl, st[sl["target"]])
+        np.testing.assert_array_equal(
+            data.ctrl, servo_commands_reference(model, data, st[sl["target"]], settings.brain))
+
+
+def test_servo_guard_holds_every_joint_off_its_limits(rng):
+    """Random joint angles near and past the limits: the command towards a limit is at most
+    (distance / limit_brake), away from it untouched; with limit_brake = 0 the target as it is."""
+    for brake in (0.02, 0.0):
+        settings = replace(SETTINGS, brain=BrainConfig(limit_brake=brake))
+        world = build_world(settings)
+        sl = state_slices(3)
+        lim = np.radians(settings.creature.joint_range)
+        guarded = 0
+        for _ in range(30):
+            model, data = random_state(world, rng)
+            data.qpos[7:] = rng.uniform(-1.1 * lim, 1.1 * lim, 3)
+            data.userdata[:] = rng.normal(size=world.layout.size) * 0.5
+            mujoco.mj_forward(model, data)
+            target = data.plugin_state[world.brain_state][sl["target"]]
+            q = data.qpos[7:]
+            if brake:
+                bound_up, bound_down = (lim - q) / brake, (-lim - q) / brake
+                np.testing.assert_array_equal(data.ctrl, np.clip(target, bound_down, bound_up))
+                assert np.all(data.ctrl <= bound_up) and np.all(data.ctrl >= bound_down)
+                guarded += int(np.sum(data.ctrl != target))
+            else:
+                np.testing.assert_array_equal(data.ctrl, target)
+        assert not brake or guarded > 0  # the random states did reach the guard
+
+
+def test_guard_applies_at_every_physics_step():
+    """Between control steps the target is held but the command follows the joint angle."""
+    world = build_world(SETTINGS)
+    model, data = world.model, mujoco.MjData(world.model)
+    data.userdata[:] = random_genomes(SETTINGS, 1, seed=5)[0]
+    sl = state_slices(3)
+    for _ in range(SETTINGS.physics.substeps * 120):
+        mujoco.mj_step(model, data)
+        mujoco.mj_forward(model, data)
+        target = data.plugin_state[world.brain_state][sl["target"]]
+        np.testing.assert_array_equal(
+            data.ctrl, servo_commands_reference(model, data, target, SETTINGS.brain))
 
 
 def test_short_horizon_equals_a_python_driven_reference():
@@ -59,9 +100,11 @@ def test_short_horizon_equals_a_python_driven_reference():
         ref = control_step_reference(bare, d_ref, genome, SETTINGS.brain, world.layout, phase,
                                      list(world.sensor_sites), world.light,
                                      SETTINGS.physics.control_dt)
-        d_ref.ctrl[:] = ref["target"]
         phase = ref["phase_next"]
-        mujoco.mj_step(bare, d_ref, nstep=SETTINGS.physics.substeps)
+        for _ in range(SETTINGS.physics.substeps):  # the servo guard runs at every physics step
+            mujoco.mj_forward(bare, d_ref)
+            d_ref.ctrl[:] = servo_commands_reference(bare, d_ref, ref["target"], SETTINGS.brain)
+            mujoco.mj_step(bare, d_ref)
         mujoco.mj_step(world.model, d_native, nstep=SETTINGS.physics.substeps)
     np.testing.assert_allclose(d_native.qpos, d_ref.qpos, atol=1e-9)
     np.testing.assert_allclose(d_native.qvel, d_ref.qvel, atol=1e-8)

@@ -2,6 +2,7 @@
 
 import mujoco
 import pytest
+import tomli_w
 
 from aquaevo.water import WaterConfig, add_water, add_water_to_xml
 
@@ -112,3 +113,18 @@ def test_add_water_to_spec_writes_exact_values():
     config = spec.plugins[0].config
     assert float(config["density"]) == 1000.0 / 3.0
     assert config["exclude_groups"] == "1 2"
+
+
+def test_a_run_config_written_before_a_key_existed_reads_with_the_old_behaviour(tmp_path):
+    """A run directory's config.toml holds every key of its time: one without brain.limit_brake
+    was made by the literal servo and must replay with it; a user's config gets the default."""
+    from aquaevo.run import LEGACY_VALUES, saved_settings
+    from aquaevo.settings import Settings, load_settings, settings_to_dict
+
+    doc = settings_to_dict(Settings())
+    del doc["brain"]["limit_brake"]
+    (tmp_path / "config.toml").write_text(tomli_w.dumps(doc))
+    assert LEGACY_VALUES[("brain", "limit_brake")] == 0.0
+    assert saved_settings(tmp_path).brain.limit_brake == 0.0
+    assert load_settings(tmp_path / "config.toml").brain.limit_brake == Settings().brain.limit_brake
+    assert Settings().brain.limit_brake > 0

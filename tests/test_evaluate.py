@@ -5,6 +5,7 @@ import subprocess
 import sys
 from dataclasses import replace
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -12,6 +13,7 @@ from aquaevo.bench import KEYS, paper_episodes
 from aquaevo.evaluate import Evaluator, evaluate, evaluate_serial, record
 from aquaevo.sim import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.task.world import build_spec
 from aquaevo.validate_creature import random_genomes
 
 SHORT = EpisodeSettings(task=TaskSettings(steps=120))
@@ -126,3 +128,21 @@ def test_bench_json_keys():
             assert doc[key] > 0, key
     assert doc["ratio_closed_loop_to_bare"] == pytest.approx(
         doc["closed_loop_steps_per_s"] / doc["bare_steps_per_s"])
+
+
+def test_disabling_the_unused_collision_stage_changes_nothing(genomes):
+    """Without bottom contact nothing can collide, and the world skips the collision stage: the
+    same episode, bit for bit, as with the stage on."""
+    settings = EpisodeSettings()
+    spec = build_spec(settings)
+    assert spec.option.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    model = spec.compile()
+    world = build_world(settings)
+    for m in (world.model, model):
+        d = mujoco.MjData(m)
+        d.userdata[:] = genomes[0]
+        mujoco.mj_step(m, d, nstep=2000)
+        if m is world.model:
+            qpos = d.qpos.copy()
+    assert np.array_equal(qpos, d.qpos)

@@ -1,5 +1,6 @@
 """`aquaevo evolve`: the run directory, determinism, resume after kill -9, bad input."""
 
+import math
 import os
 import shutil
 import signal
@@ -12,6 +13,9 @@ import numpy as np
 import pytest
 
 from aquaevo.run import CHECKPOINT, HEADER, PREVIOUS, read_history
+from aquaevo.sim import PhysicsSettings
+from aquaevo.task import EpisodeSettings, TaskSettings
+from aquaevo.validate_creature import convergence_warning, random_genomes, timestep_convergence
 
 SMALL = """
 [ga]
@@ -65,6 +69,37 @@ def test_run_directory_contract(tmp_path):
     # plain progress lines when not on a terminal
     assert "generation 6/6" in out.stdout and "remaining" in out.stdout
     assert f"results: {run}" in out.stdout
+    # the elite's timestep convergence, checked at the end of the run
+    assert "elite at dt/2: " in out.stdout and "at dt/4: " in out.stdout
+    assert "elite at dt/2: " in (run / "run.log").read_text()
+
+
+def test_an_unconverged_elite_gets_one_warning_line(tmp_path):
+    """A genome that diverges at dt but not at dt/2 fails the criterion, with one warning line."""
+    settings = EpisodeSettings(task=TaskSettings(steps=120), physics=PhysicsSettings(substeps=1))
+    genome = random_genomes(settings, 2, seed=0)[1]
+    result = timestep_convergence(genome, settings)
+    assert result["fitness"] == math.inf and math.isfinite(result["fitness_half_dt"])
+    assert not result["passed"]
+    warning = convergence_warning(result)
+    assert warning.startswith("warning:") and "\n" not in warning and "diverged" in warning
+    # a genome that passes has none
+    settings = EpisodeSettings(task=TaskSettings(steps=120))
+    result = timestep_convergence(genome, settings)
+    assert result["passed"] == (max(result["change_half_dt"], result["change_quarter_dt"]) <= 0.03)
+    assert (convergence_warning(result) is None) == result["passed"]
+
+
+def test_a_run_without_a_converged_elite_warns_on_one_line_and_exits_0(tmp_path):
+    """RK4 (explicit) with a 10 us servo at one step per control step: every genome diverges.
+    The run finishes with status 0 and one warning line, on stderr and in run.log."""
+    cfg = small_config(tmp_path, generations=2, extra=(
+        '[physics]\nsubsteps = 1\nintegrator = "rk4"\n[creature]\n'
+        "motor_time_constant = 0.00001\n"))
+    out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "r", "--quiet")
+    warnings = [line for line in out.stderr.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 1 and "timestep convergence" in warnings[0]
+    assert warnings[0] in (tmp_path / "r" / "run.log").read_text()
 
 
 def test_same_seed_same_history_across_reruns_and_threads(tmp_path):

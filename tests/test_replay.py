@@ -13,6 +13,7 @@ from aquaevo.evaluate import record
 from aquaevo.report import actuator_series, plot_actuators, plot_snapshots, snapshot_steps
 from aquaevo.run import load_elite, saved_settings
 from aquaevo.task.world import build_world
+from aquaevo.validate_creature import timestep_convergence
 
 from browser import Browser, chromium_path
 from conftest import small_run_config
@@ -77,6 +78,11 @@ def test_report_figures_and_their_data(run_dir):
         assert img.shape[0] > 100 and img.std() > 5, name
     html = (run_dir / "report.html").read_text()
     assert 'href="replay.html"' in html and "figures/actuators.png" in html
+    # the timestep convergence check, with the same figures as the criterion's
+    conv = timestep_convergence(load_elite(run_dir, 2033)[0], saved_settings(run_dir).episode)
+    cell = re.search(r'<td id="convergence" class="(pass|fail)">([^<]*)</td>', html)
+    assert cell and cell.group(1) == ("pass" if conv["passed"] else "fail")
+    assert f"at dt/4 {conv['fitness_quarter_dt']:.2f}" in cell.group(2)
     # what actuators.png plots is the recorded servo commands, steps 0-100
     settings = saved_settings(run_dir).episode
     world = build_world(settings)

@@ -73,6 +73,7 @@ def test_validate_checks_a_runs_elite_one_by_one(tmp_path):
     doc = json.loads(out.stdout)
     names = [c["name"] for c in doc["checks"]]
     assert "creature_elite_r_0_fitness_at_half_dt" in names
+    assert "creature_elite_r_0_fitness_at_quarter_dt" in names
     elite = next(c for c in doc["checks"] if c["name"] == "creature_elite_r_0_fitness_at_half_dt")
     assert elite["rel_error"] == pytest.approx(
         abs(elite["measured"] - elite["expected"]) / elite["expected"])

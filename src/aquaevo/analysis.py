@@ -9,7 +9,9 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
   smallest over the episode and at its end;
 - ``speed_to_light_mps``: the mean speed towards the light, (d(0) - d(end)) / episode duration, d
   the mean sensor distance;
-- ``fitness_half_dt``: eq. (4) re-simulated at half the physics timestep (a real gait survives it);
+- ``fitness_half_dt``, ``fitness_quarter_dt``: eq. (4) re-simulated at half and a quarter of the
+  physics timestep; ``timestep_converged``: both within 3 % of ``fitness`` (the convergence
+  criterion of ``aquaevo.validate_creature``: a real gait survives a finer timestep);
 - ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's; an
   output's amplitude is sqrt(2) x the standard deviation of its servo command (rad/s), which is A
   for a sinusoid of amplitude A;
@@ -35,13 +37,12 @@ reported as null.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-
 import mujoco
 import numpy as np
 
 from aquaevo.evaluate import record
 from aquaevo.task.world import EpisodeSettings, build_world
+from aquaevo.validate_creature import timestep_convergence
 
 MIN_AMPLITUDE = 0.05  # rad: a joint moving less is "not moving" for the wave's direction
 MIN_RELATIVE_AMPLITUDE = 0.25  # nor is one moving less than this fraction of the largest
@@ -116,9 +117,7 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     light = np.array(settings.task.light)
     dist = np.linalg.norm(rec.sensor_pos - light, axis=2).mean(axis=1)
     duration = settings.task.steps * settings.physics.control_dt
-    half = replace(settings, physics=replace(settings.physics,
-                                             substeps=2 * settings.physics.substeps))
-    fine = record(genome, world=build_world(half))
+    conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)
     activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
     return {
@@ -127,7 +126,9 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "min_distance_m": float(dist.min()),
         "final_distance_m": float(dist[-1]),
         "speed_to_light_mps": float((dist[0] - dist[-1]) / duration),
-        "fitness_half_dt": _finite_or_none(fine.fitness),
+        "fitness_half_dt": _finite_or_none(conv["fitness_half_dt"]),
+        "fitness_quarter_dt": _finite_or_none(conv["fitness_quarter_dt"]),
+        "timestep_converged": conv["passed"],
         "rear_to_front_activity": _finite_or_none(activity),
         "wave": travelling_wave(rec.joint_angle, settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
@@ -142,13 +143,18 @@ def format_analysis(a: dict) -> str:
     w = a["wave"]
     lags = ", ".join("n/a" if v is None else f"{v:+.2f}" for v in w["phase_lag_rad"])
     ratio = (a["fitness"] / a["motionless_fitness"]) if a["fitness"] is not None else None
-    change = (abs(a["fitness_half_dt"] - a["fitness"]) / a["fitness"]
-              if a["fitness"] is not None and a["fitness_half_dt"] is not None else None)
+    def change(key):
+        return (100 * abs(a[key] - a["fitness"]) / a["fitness"]
+                if a["fitness"] is not None and a[key] is not None else None)
+
     return "\n".join([
         f"fitness                 {num(a['fitness'], '.2f')}   "
         f"(motionless {a['motionless_fitness']:.2f}; ratio {num(ratio, '.3f')})",
         f"fitness at dt/2         {num(a['fitness_half_dt'], '.2f')}   "
-        f"(change {num(change and 100 * change, '.2f')} %)",
+        f"(change {num(change('fitness_half_dt'), '.2f')} %)",
+        f"fitness at dt/4         {num(a['fitness_quarter_dt'], '.2f')}   "
+        f"(change {num(change('fitness_quarter_dt'), '.2f')} %; "
+        f"{'converged' if a['timestep_converged'] else 'NOT converged'}, tolerance 3 %)",
         f"distance to the light   closest {a['min_distance_m']:.3f} m, "
         f"final {a['final_distance_m']:.3f} m",
         f"speed towards the light {a['speed_to_light_mps']:.3f} m/s",

@@ -26,7 +26,7 @@ from aquaevo.task.world import EpisodeSettings, build_spec, build_world
 KEYS = (
     "bare_steps_per_s", "water_steps_per_s", "builtin_fluid_steps_per_s",
     "closed_loop_steps_per_s", "ratio_closed_loop_to_bare", "episodes_per_s", "threads",
-    "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s",
+    "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s", "bare_limit_seconds",
 )
 
 
@@ -152,6 +152,9 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         "threads": threads,
         "paper_experiment_seconds_estimate": paper_episodes() / episodes_per_s,
         "gymnasium_swimmer_steps_per_s": gymnasium_swimmer_steps_per_s(),
+        # the floor: the experiment's physics steps at the bare model's rate on every thread
+        # (same timestep and disabled stages, no water, no brain, perfect thread scaling)
+        "bare_limit_seconds": paper_episodes() * nstep / (rates["bare"] * threads),
         "timestep_s": settings.physics.timestep,
         "steps_per_episode": nstep,
     }
@@ -173,7 +176,8 @@ def format_bench(r: dict) -> str:
         f"{r['water_steps_per_s'] / r['builtin_fluid_steps_per_s']:>12.2f}",
         f"population batch on {r['threads']} threads: {r['episodes_per_s']:.1f} episodes/s",
         f"paper's experiment ({paper_episodes()} episodes): about "
-        f"{r['paper_experiment_seconds_estimate']:.0f} s",
+        f"{r['paper_experiment_seconds_estimate']:.0f} s (bare limit on {r['threads']} threads: "
+        f"{r['bare_limit_seconds']:.0f} s)",
         f"peer: Gymnasium Swimmer-v5, random actions: {rate('gymnasium_swimmer_steps_per_s')} "
         "physics steps/s",
     ]

@@ -88,6 +88,14 @@ def _evolve(args: argparse.Namespace) -> int:
         print(f"finished {summary['generations']} generations in {summary['seconds']:.1f} s: "
               f"best fitness {summary['best']:.2f} (generation {summary['best_generation']}); "
               f"bookkeeping and I/O {100 * summary['bookkeeping_fraction']:.2f} % of the time")
+        c = summary["convergence"]
+        if c is not None:
+            print(f"elite at dt/2: {c['fitness_half_dt']:.2f} ({100 * c['change_half_dt']:.2f} "
+                  f"%), at dt/4: {c['fitness_quarter_dt']:.2f} "
+                  f"({100 * c['change_quarter_dt']:.2f} %): "
+                  + ("converged" if c["passed"] else "NOT converged"))
+        if summary["warning"]:
+            print(summary["warning"], file=sys.stderr)
         print(f"results: {run_dir}")
     return 0
 

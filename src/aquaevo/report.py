@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 from aquaevo.evaluate import Recording  # noqa: E402
 from aquaevo.run import CONFIG, HISTORY, read_history  # noqa: E402
 from aquaevo.task.world import World  # noqa: E402
+from aquaevo.validate_creature import timestep_convergence  # noqa: E402
 
 ACTUATOR_STEPS = 100  # fig. 8 shows steps 0-100
 SNAPSHOT_EVERY = 150  # fig. 7: every 150 steps
@@ -121,6 +122,7 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
 
     light = np.array(world.settings.task.light)
     dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)
+    conv = timestep_convergence(genome, world.settings)
     generations = int(history[-1, 0]) + 1 if len(history) else 0
     total = world.settings  # episode settings
     config_text = (run_dir / CONFIG).read_text()
@@ -132,11 +134,19 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
         ("replayed fitness", f"{recording.fitness:.2f}"),
         ("closest approach to the light", f"{dist.min():.3f} m"),
         ("final distance to the light", f"{dist[-1]:.3f} m"),
+        ("timestep convergence", (
+            f"{'passed' if conv['passed'] else 'FAILED'}: fitness at dt/2 "
+            f"{conv['fitness_half_dt']:.2f} ({100 * conv['change_half_dt']:.2f} %), at dt/4 "
+            f"{conv['fitness_quarter_dt']:.2f} ({100 * conv['change_quarter_dt']:.2f} %); "
+            f"allowed {100 * conv['tolerance']:.0f} % of f(dt)")),
         ("episode", f"{total.task.steps} steps of {total.physics.control_dt:.4f} s, "
                     f"{total.physics.substeps} physics substeps, {total.water.drag} drag"),
     ]
-    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
-                     for k, v in summary)
+    rows = "\n".join(
+        f"<tr><th>{html.escape(k)}</th><td"
+        + (f' id="convergence" class="{"pass" if conv["passed"] else "fail"}"'
+           if k == "timestep convergence" else "") + f">{html.escape(v)}</td></tr>"
+        for k, v in summary)
     figs = "\n".join(
         f'<figure><img src="figures/{name}.png" alt="{name}"><figcaption>{cap}</figcaption>'
         "</figure>" for name, cap in (
@@ -151,7 +161,7 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
 color:#123}}
 table{{border-collapse:collapse}}th,td{{text-align:left;padding:3px 12px 3px 0}}
 figure{{display:inline-block;margin:0 1em 1em 0;vertical-align:top}}img{{max-width:100%}}
-figcaption{{font-size:12px;color:#456}}pre{{background:#f3f5f7;padding:1em;overflow:auto}}</style>
+figcaption{{font-size:12px;color:#456}}td.pass{{color:#175}}td.fail{{color:#b21;font-weight:bold}}pre{{background:#f3f5f7;padding:1em;overflow:auto}}</style>
 </head><body>
 <h1>aquaevo run {html.escape(run_dir.name)}</h1>
 <p><a href="replay.html">watch the elite swim (replay.html)</a>

@@ -33,6 +33,7 @@ from aquaevo import __version__
 from aquaevo.evaluate import Evaluator
 from aquaevo.optim.ga import GA
 from aquaevo.settings import Settings, load_settings, settings_to_dict
+from aquaevo.validate_creature import convergence_warning, timestep_convergence
 
 CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG = (
     "config.toml", "history.csv", "elite.npz", "checkpoint.npz", "checkpoint.prev.npz", "run.log")
@@ -168,11 +169,16 @@ def read_history(run_dir: Path) -> np.ndarray:
     return rows.reshape(-1, 6)
 
 
+# keys added after runs were already made, with the value that reproduces those runs: a run's
+# config.toml holds every key of its time, so a key it lacks takes the behaviour before the key
+LEGACY_VALUES = {("brain", "limit_brake"): 0.0}
+
+
 def saved_settings(run_dir: Path) -> Settings:
     if not (run_dir / CONFIG).exists():
         raise RunError(f"{run_dir} holds no run ({CONFIG} is missing)")
     try:
-        return load_settings(run_dir / CONFIG)
+        return load_settings(run_dir / CONFIG, legacy=LEGACY_VALUES)
     except ValueError as err:
         raise RunError(f"{run_dir / CONFIG} is not a valid run config: {err}") from None
 
@@ -328,9 +334,21 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     overhead = 1 - eval_time / total_time if total_time else 0.0
     log(f"finished: best {ga.best_fitness!r} (generation {ga.best_generation}); bookkeeping and "
         f"I/O {100 * overhead:.2f} % of generation time")
+    convergence, warning = None, ("warning: every individual diverged (scored inf): there is no "
+                                  "elite to check for timestep convergence")
+    if ga.best_genome is not None:
+        convergence = timestep_convergence(ga.best_genome, settings.episode, threads=threads)
+        log(f"elite at dt/2: {convergence['fitness_half_dt']!r}, at dt/4: "
+            f"{convergence['fitness_quarter_dt']!r} (changes "
+            f"{convergence['change_half_dt']:.4%}, {convergence['change_quarter_dt']:.4%}): "
+            + ("converged" if convergence["passed"] else "NOT converged"))
+        warning = convergence_warning(convergence)
+    if warning:
+        log(warning)
     return {"finished": True, "already": False, "generations": len(history),
             "best": ga.best_fitness, "best_generation": ga.best_generation,
-            "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir)}
+            "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
+            "convergence": convergence, "warning": warning}
 
 
 def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:

@@ -127,7 +127,9 @@ def settings_from_dict(doc: dict) -> Settings:
     return Settings(**{name: _build(hints[name], doc[name], name) for name in doc})
 
 
-def load_settings(path: str | Path) -> Settings:
+def load_settings(path: str | Path, *, legacy: dict | None = None) -> Settings:
+    """Settings of a TOML file; ``legacy`` maps (section, key) to the value a key takes when a
+    file that has that section lacks it (a run directory's config written before the key)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -137,6 +139,9 @@ def load_settings(path: str | Path) -> Settings:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"config file {path} is not valid TOML: {err}") from None
+    for (section, key), value in (legacy or {}).items():
+        if isinstance(doc.get(section), dict) and key not in doc[section]:
+            doc[section][key] = value
     try:
         return settings_from_dict(doc)
     except ValueError as err:

@@ -1,7 +1,10 @@
 """The creature checks of ``aquaevo validate``: a gait must be real, not a numerical artefact.
 
-- fitness at half the timestep: a genome's fitness changes by less than 3 % when re-simulated at
-  half the physics timestep (twice the substeps, same control rate). Genomes drawn at random
+- timestep convergence (``timestep_convergence``, the criterion every evolved result states): a
+  genome's fitness f re-simulated at half and at a quarter of the physics timestep (2x and 4x the
+  substeps, same control rate) changes by at most 3 % of f(dt): |f(dt/2) - f(dt)| <= 0.03 f(dt)
+  and |f(dt/4) - f(dt)| <= 0.03 f(dt). Evolved elites are checked one by one (``aquaevo validate
+  --run``, and ``aquaevo evolve`` at the end of every run). Genomes drawn at random
   tumble chaotically: about 1 in 6 of them changes by more than 3 % at dt/2, and as often again
   between dt/2 and dt/4 (see docs/creature.md), which is sensitivity, not discretisation error. For
   random genomes the check is therefore on the median over a handful; evolved elites (regular
@@ -26,13 +29,51 @@ from aquaevo.evaluate import Evaluator
 from aquaevo.task.world import EpisodeSettings, build_world
 from aquaevo.water.checks import Check
 
-HALF_DT_TOL = 0.03
+HALF_DT_TOL = 0.03  # the convergence criterion's tolerance, a fraction of f(dt)
 SPEED_TOL = 0.10
 
 
-def half_timestep(settings: EpisodeSettings) -> EpisodeSettings:
+def refined(settings: EpisodeSettings, factor: int) -> EpisodeSettings:
+    """The same episode at 1/factor of the physics timestep (factor x the substeps)."""
     return replace(settings, physics=replace(settings.physics,
-                                             substeps=2 * settings.physics.substeps))
+                                             substeps=factor * settings.physics.substeps))
+
+
+def half_timestep(settings: EpisodeSettings) -> EpisodeSettings:
+    return refined(settings, 2)
+
+
+def relative_change(f: float, f_fine: float) -> float:
+    """|f_fine - f| / f; inf when either diverged."""
+    return abs(f_fine - f) / abs(f) if np.isfinite(f) and np.isfinite(f_fine) else np.inf
+
+
+def timestep_convergence(genome: np.ndarray, settings: EpisodeSettings, *,
+                         threads: int | None = None) -> dict:
+    """The convergence criterion for one genome: its fitness at dt (bit-identical to the
+    evaluation's), dt/2 and dt/4, the relative changes (fractions of f(dt)) and ``passed``."""
+    genome = np.asarray(genome, dtype=np.float64)[None]
+    f = [float(Evaluator(refined(settings, k), threads=threads).evaluate(genome, reuse=False)
+               .fitness[0]) for k in (1, 2, 4)]
+    half, quarter = relative_change(f[0], f[1]), relative_change(f[0], f[2])
+    return {"fitness": f[0], "fitness_half_dt": f[1], "fitness_quarter_dt": f[2],
+            "change_half_dt": half, "change_quarter_dt": quarter,
+            "tolerance": HALF_DT_TOL, "passed": bool(half <= HALF_DT_TOL and
+                                                     quarter <= HALF_DT_TOL)}
+
+
+def convergence_warning(result: dict) -> str | None:
+    """The one ``warning:`` line for a genome that fails the criterion, else None."""
+    if result["passed"]:
+        return None
+
+    def pct(x):
+        return "diverged" if not np.isfinite(x) else f"{100 * x:.1f} %"
+
+    return (f"warning: the elite is not converged in the timestep: its fitness changes by "
+            f"{pct(result['change_half_dt'])} at dt/2 and {pct(result['change_quarter_dt'])} at "
+            f"dt/4 (f(dt) = {result['fitness']:.2f}; allowed: {100 * result['tolerance']:.0f} %); "
+            f"it may exploit the discretisation (docs/creature.md)")
 
 
 def joint_speed_excess(settings: EpisodeSettings, genome: np.ndarray) -> float:
@@ -59,17 +100,19 @@ def creature_checks(genomes: np.ndarray, settings: EpisodeSettings | None = None
     """The creature checks for genomes (P, n): fitness at half the timestep (each genome's with
     ``per_genome``, else the median over them) and each genome's joint speeds."""
     settings = settings or EpisodeSettings()
-    f = Evaluator(settings).evaluate(genomes, reuse=False).fitness
-    f2 = Evaluator(half_timestep(settings)).evaluate(genomes, reuse=False).fitness
-    with np.errstate(invalid="ignore"):
-        change = np.where(np.isfinite(f + f2), np.abs(f - f2) / np.abs(f2), np.inf)
     checks = []
-    if per_genome:
-        for i in range(len(genomes)):
-            checks.append(Check(f"creature_{label}{i}_fitness_at_half_dt", float(f2[i]),
-                                float(f[i]), float(change[i]), bool(change[i] < HALF_DT_TOL),
-                                HALF_DT_TOL, "eq. (4)"))
+    if per_genome:  # the convergence criterion, genome by genome
+        for i, genome in enumerate(genomes):
+            r = timestep_convergence(genome, settings)
+            for key, name in (("half_dt", "half"), ("quarter_dt", "quarter")):
+                change = r[f"change_{key}"]
+                checks.append(Check(f"creature_{label}{i}_fitness_at_{name}_dt", r["fitness"],
+                                    r[f"fitness_{key}"], float(change),
+                                    bool(change <= HALF_DT_TOL), HALF_DT_TOL, "eq. (4)"))
     else:
+        f = Evaluator(settings).evaluate(genomes, reuse=False).fitness
+        f2 = Evaluator(half_timestep(settings)).evaluate(genomes, reuse=False).fitness
+        change = np.array([relative_change(a, b) for a, b in zip(f, f2, strict=True)])
         median = float(np.median(change))
         checks.append(Check(f"creature_{label}_median_fitness_change_at_half_dt", 0.0, median,
                             median, bool(median < HALF_DT_TOL), HALF_DT_TOL, "fraction"))

@@ -24,8 +24,17 @@ class BrainConfig:
     biases: bool = False  # the paper evolves weights only; biases are our switchable addition
     max_speed: float = 1000.0  # any |qvel| beyond this (m/s or rad/s) flags divergence
     normalize: bool = True  # scale the inputs to ~[-1, 1] (a departure, see docs/creature.md)
+    # s: towards a joint limit a servo is commanded at most (distance to the limit) / limit_brake,
+    # at every physics step, so that no gait drives a joint into its limit (docs/creature.md);
+    # 0: the paper's literal servo (the oscillator's target as it is)
+    limit_brake: float = 0.02
 
     def __post_init__(self) -> None:
+        v = self.limit_brake
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"brain.limit_brake must be a finite number of seconds >= 0 (0: off), "
+                             f"got {v!r}")
+        object.__setattr__(self, "limit_brake", float(v))
         for name in ("r_max", "omega_max", "max_speed"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
@@ -57,6 +66,7 @@ class BrainConfig:
             "biases": "1" if self.biases else "0",
             "normalize": "1" if self.normalize else "0",
             "max_speed": repr(self.max_speed),
+            "limit_brake": repr(self.limit_brake),
         }
         if self.hidden is not None:
             cfg["hidden"] = str(self.hidden)

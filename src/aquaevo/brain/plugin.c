@@ -51,15 +51,18 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
-  "normalize",
+  "normalize", "limit_brake",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
 typedef struct {
   int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize;
   int nparam;
-  mjtNum light[3], r_max, omega_max, max_speed;
+  mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
   int act_dof[AB_MAX_ACT];      // the actuated hinge's dof
+  int act_qpos[AB_MAX_ACT];     // its qpos address
+  int act_limited[AB_MAX_ACT];  // 1: the joint has a range, which the servo guard respects
+  mjtNum act_range[2 * AB_MAX_ACT];  // rad: the joint's range (lo, hi)
   int act_child[AB_MAX_ACT];    // body the joint moves
   int act_parent[AB_MAX_ACT];   // its parent body
   mjtNum angle_scale[AB_MAX_ACT];  // rad: the joint's limit (pi if unlimited), with normalize
@@ -114,6 +117,10 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
                 name ? name : "(unnamed)", i);
     }
     c->act_dof[i] = m->jnt_dofadr[jnt];
+    c->act_qpos[i] = m->jnt_qposadr[jnt];
+    c->act_limited[i] = m->jnt_limited[jnt] ? 1 : 0;
+    c->act_range[2 * i] = m->jnt_range[2 * jnt];
+    c->act_range[2 * i + 1] = m->jnt_range[2 * jnt + 1];
     c->angle_scale[i] = mjPI;
     if (m->jnt_limited[jnt]) {
       mjtNum lim = fmax(fabs(m->jnt_range[2 * jnt]), fabs(m->jnt_range[2 * jnt + 1]));
@@ -169,6 +176,7 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
   c->max_speed = ab_number(m, instance, "max_speed", 1000.0, 0);
   c->biases = ab_integer(m, instance, "biases", 0, 0, 1);
   c->normalize = ab_integer(m, instance, "normalize", 1, 0, 1);
+  c->limit_brake = ab_number(m, instance, "limit_brake", 0.0, 0);
   c->nin = 7 * c->nact + 4 * c->nsensor;
   c->nout = 2 * c->nact;
   c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
@@ -296,7 +304,6 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
     for (int i = 0; i < n; i++) {
       R[i] = Omega[i] = target[i] = 0;
       phase_p[i] = phase[i];
-      d->ctrl[i] = 0;
     }
     return;
   }
@@ -308,7 +315,27 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
     Omega[i] = c->omega_max * 0.5 * (out[2 * i + 1] + 1);
     target[i] = R[i] * sin(phase[i] + phi[i]);
     phase_p[i] = phase[i] + Omega[i] * dt;
-    d->ctrl[i] = target[i];
+  }
+}
+
+// every physics step: the servo's command is the control step's target, except that towards a
+// joint limit it may ask at most (distance to the limit) / limit_brake: the joint then closes in
+// on its limit exponentially (time constant limit_brake) and never drives into it, so the soft
+// limit constraint, whose give depends on the timestep, stays out of the gait. A continuous
+// (Lipschitz) function of the joint angle, evaluated at the physics rate, so that it converges as
+// the timestep shrinks. limit_brake = 0: the paper's literal servo, the target as it is.
+static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* target,
+                              mjtNum* ctrl) {
+  for (int i = 0; i < c->nact; i++) {
+    mjtNum u = target[i];
+    if (c->limit_brake > 0 && c->act_limited[i]) {
+      mjtNum q = d->qpos[c->act_qpos[i]];
+      mjtNum up = (c->act_range[2 * i + 1] - q) / c->limit_brake;
+      mjtNum down = (c->act_range[2 * i] - q) / c->limit_brake;
+      if (u > up) u = up;
+      if (u < down) u = down;
+    }
+    ctrl[i] = u;
   }
 }
 
@@ -350,6 +377,7 @@ static void ab_compute(const mjModel* m, mjData* d, int instance, int capability
   if (!c || d->time != st[S_TIME0]) return;  // not the start of a step: an RK4 stage
   long step = (long)st[S_STEP];
   if (step % c->substeps == 0) ab_control_step(c, m, d, st);
+  ab_servo_commands(c, d, st + S_PHASE + 4 * c->nact, d->ctrl);
 }
 
 static void ab_advance(const mjModel* m, mjData* d, int instance) {

@@ -74,6 +74,24 @@ def network_inputs_reference(
     return np.array(x)
 
 
+def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target: np.ndarray,
+                             config: BrainConfig) -> np.ndarray:
+    """The servos' commands (nu,) rad/s at the current physics step: the control step's targets,
+    each limited towards its joint's limit to (distance to the limit) / ``config.limit_brake``."""
+    command = np.array(target, dtype=float)
+    if config.limit_brake <= 0:
+        return command
+    for i in range(model.nu):
+        joint = model.actuator_trnid[i, 0]
+        if not model.jnt_limited[joint]:
+            continue
+        q = data.qpos[model.jnt_qposadr[joint]]
+        lo, hi = model.jnt_range[joint]
+        command[i] = min(command[i], (hi - q) / config.limit_brake)
+        command[i] = max(command[i], (lo - q) / config.limit_brake)
+    return command
+
+
 def control_step_reference(
     model: mujoco.MjModel, data: mujoco.MjData, genome: np.ndarray, config: BrainConfig,
     layout: GenomeLayout, phase: np.ndarray, sensors: list[int], light: np.ndarray,

@@ -91,6 +91,10 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
     settings.physics.apply(spec)
     # a diverged simulation must stay diverged (and be scored), not be silently reset
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    if not settings.task.bottom_contact:
+        # nothing can collide: skip the collision stage, whose broad phase alone costs ~0.6-0.8 us
+        # of a ~4 us step although it finds no pair (the results are the same bit for bit)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     spec.visual.headlight.ambient = [0.4, 0.4, 0.45]
     # the bottom, its top face at y = 0. Contact with it is off by default: MuJoCo runs its whole
     # collision pipeline every step as soon as any pair of geoms can collide, which measured twice

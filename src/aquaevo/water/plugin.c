@@ -20,6 +20,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "vec3.h"
+
 #define AQ_PLUGIN_NAME "aquaevo.water"
 
 enum { AQ_DRAG_PRESSURE = 0, AQ_DRAG_PROJECTED = 1 };
@@ -60,66 +62,6 @@ typedef struct {
   int ntri;
   aqTri* tri;
 } aqWater;
-
-//---------------------------------- small vector helpers ------------------------------------------
-// inlined here: the library's mju_* equivalents are calls across the shared-library boundary, and
-// the face loop makes dozens of them per face
-
-static inline void v_copy(mjtNum r[3], const mjtNum a[3]) {
-  r[0] = a[0];
-  r[1] = a[1];
-  r[2] = a[2];
-}
-static inline void v_add(mjtNum r[3], const mjtNum a[3]) {
-  r[0] += a[0];
-  r[1] += a[1];
-  r[2] += a[2];
-}
-static inline void v_addscl(mjtNum r[3], const mjtNum a[3], mjtNum s) {
-  r[0] += s * a[0];
-  r[1] += s * a[1];
-  r[2] += s * a[2];
-}
-static inline void v_scl(mjtNum r[3], const mjtNum a[3], mjtNum s) {
-  r[0] = s * a[0];
-  r[1] = s * a[1];
-  r[2] = s * a[2];
-}
-static inline void v_sub(mjtNum r[3], const mjtNum a[3], const mjtNum b[3]) {
-  r[0] = a[0] - b[0];
-  r[1] = a[1] - b[1];
-  r[2] = a[2] - b[2];
-}
-static inline mjtNum v_dot(const mjtNum a[3], const mjtNum b[3]) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static inline mjtNum v_norm(const mjtNum a[3]) { return sqrt(v_dot(a, a)); }
-static inline void v_cross(mjtNum r[3], const mjtNum a[3], const mjtNum b[3]) {
-  mjtNum x = a[1] * b[2] - a[2] * b[1];
-  mjtNum y = a[2] * b[0] - a[0] * b[2];
-  mjtNum z = a[0] * b[1] - a[1] * b[0];
-  r[0] = x;
-  r[1] = y;
-  r[2] = z;
-}
-// r = R a, R row-major 3x3
-static inline void v_mat(mjtNum r[3], const mjtNum R[9], const mjtNum a[3]) {
-  mjtNum x = R[0] * a[0] + R[1] * a[1] + R[2] * a[2];
-  mjtNum y = R[3] * a[0] + R[4] * a[1] + R[5] * a[2];
-  mjtNum z = R[6] * a[0] + R[7] * a[1] + R[8] * a[2];
-  r[0] = x;
-  r[1] = y;
-  r[2] = z;
-}
-// r = R^T a
-static inline void v_matT(mjtNum r[3], const mjtNum R[9], const mjtNum a[3]) {
-  mjtNum x = R[0] * a[0] + R[3] * a[1] + R[6] * a[2];
-  mjtNum y = R[1] * a[0] + R[4] * a[1] + R[7] * a[2];
-  mjtNum z = R[2] * a[0] + R[5] * a[1] + R[8] * a[2];
-  r[0] = x;
-  r[1] = y;
-  r[2] = z;
-}
 
 //---------------------------------- configuration -------------------------------------------------
 
@@ -591,6 +533,24 @@ static void aq_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
   (void)instance;
 }
 
+// qfrc_passive += J_b(ref)^T (F, T): each dof j of the chain from body b to the world gets
+// cdof_j . (T + (ref - c) x F, F), c the subtree centre of mass that cdof is expressed at. The same
+// generalized force as mj_applyFT, without its dense Jacobians (cheaper for short chains).
+static void aq_add_wrench(const mjModel* m, mjData* d, const mjtNum F[3], const mjtNum T[3],
+                          const mjtNum ref[3], int b) {
+  int body = b;
+  while (body > 0 && m->body_dofnum[body] == 0) body = m->body_parentid[body];
+  if (body <= 0) return;
+  mjtNum r[3], Tc[3];
+  v_sub(r, ref, d->subtree_com + 3 * m->body_rootid[b]);
+  v_cross(Tc, r, F);
+  v_add(Tc, T);
+  for (int j = m->body_dofadr[body] + m->body_dofnum[body] - 1; j >= 0; j = m->dof_parentid[j]) {
+    const mjtNum* cdof = d->cdof + 6 * j;
+    d->qfrc_passive[j] += v_dot(cdof, Tc) + v_dot(cdof + 3, F);
+  }
+}
+
 static void aq_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   (void)capability_bit;
   const aqWater* W = (const aqWater*)d->plugin_data[instance];
@@ -604,7 +564,7 @@ static void aq_compute(const mjModel* m, mjData* d, int instance, int capability
     for (; i < W->ngeom && W->geom[i].body == b; i++) {
       aq_geom_wrench(W, m, d, W->geom + i, ref, gravity_on, F, T);
     }
-    mj_applyFT(m, d, F, T, ref, b, d->qfrc_passive);
+    aq_add_wrench(m, d, F, T, ref, b);
   }
 }
 
