@@ -37,6 +37,7 @@ reported as null.
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 
