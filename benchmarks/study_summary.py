@@ -21,12 +21,12 @@ from aquaevo.task.world import build_world  # noqa: E402
 
 def targets(a: dict) -> dict:
     """The issue's five targets for one run."""
-    f, m, h = a["fitness"], a["motionless_fitness"], a["fitness_half_dt"]
+    f, m = a["fitness"], a["motionless_fitness"]
     return {
         "reach_0.5m": a["min_distance_m"] <= 0.5,
         "end_1m": a["final_distance_m"] <= 1.0,
         "half_motionless": f is not None and f <= 0.5 * m,
-        "half_dt_3pct": f is not None and h is not None and abs(h - f) / f <= 0.03,
+        "timestep_3pct": a["timestep_converged"],  # dt/2 and dt/4 within 3 % of f(dt)
         "head_to_tail": a["wave"]["direction"] == "head_to_tail",
     }
 
@@ -43,15 +43,21 @@ def main() -> None:
         a = json.loads((run / "analysis.json").read_text())
         drag, seed = run.name.split("-seed")
         rows.append((drag, int(seed), a, targets(a), read_history(run)))
-    print("| reading | seed | fitness | motionless | ratio | at dt/2 | closest (m) | final (m) | "
+    print("convergence (f at dt, dt/2, dt/4):")
+    for drag, seed, a, _, _ in rows:
+        print(f"  {drag} seed {seed}: {a['fitness']:.2f}, {a['fitness_half_dt']:.2f}, "
+              f"{a['fitness_quarter_dt']:.2f}: "
+              + ("converged" if a["timestep_converged"] else "NOT converged"))
+    print("| reading | seed | fitness | motionless | ratio | at dt/2 | at dt/4 | closest (m) | final (m) | "
           "speed (m/s) | rear/front | wave | f (Hz) | lags (rad) | targets met |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for drag, seed, a, t, _ in rows:
         w = a["wave"]
         lags = ", ".join("-" if v is None else f"{v:+.2f}" for v in w["phase_lag_rad"])
         change = (a["fitness_half_dt"] - a["fitness"]) / a["fitness"]
+        change4 = (a["fitness_quarter_dt"] - a["fitness"]) / a["fitness"]
         print(f"| {drag} | {seed} | {a['fitness']:.0f} | {a['motionless_fitness']:.0f} | "
-              f"{a['fitness'] / a['motionless_fitness']:.3f} | {100 * change:+.1f} % | "
+              f"{a['fitness'] / a['motionless_fitness']:.3f} | {100 * change:+.2f} % | {100 * change4:+.2f} % | "
               f"{a['min_distance_m']:.2f} | {a['final_distance_m']:.2f} | "
               f"{a['speed_to_light_mps']:.3f} | {a['rear_to_front_activity']:.2f} | "
               f"{w['direction']} | {w['frequency_hz']:.2f} | {lags} | {sum(t.values())}/5 |")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from aquaevo.bench import KEYS, paper_episodes
+from aquaevo.creature import FlatfishDesign
 from aquaevo.evaluate import Evaluator, evaluate, evaluate_serial, record
 from aquaevo.sim import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
@@ -75,8 +76,9 @@ def unstable_and_still(world):
 
 
 def test_a_diverging_individual_scores_inf_and_the_others_are_unaffected():
-    # one physics step per 1/60 s control step: unstable for a moving flatfish
-    settings = replace(SHORT, physics=PhysicsSettings(substeps=1))
+    # one implicitfast step per 1/60 s control step with a 2 ms servo: unstable when moving
+    settings = replace(SHORT, physics=PhysicsSettings(substeps=1, integrator="implicitfast"),
+                       creature=FlatfishDesign(motor_time_constant=0.002))
     world = build_world(settings)
     still, fast = unstable_and_still(world)
     ev = Evaluator(world=world, threads=2)

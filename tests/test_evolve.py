@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from aquaevo.creature import FlatfishDesign
 from aquaevo.run import CHECKPOINT, HEADER, PREVIOUS, read_history
 from aquaevo.sim import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings
@@ -76,7 +77,9 @@ def test_run_directory_contract(tmp_path):
 
 def test_an_unconverged_elite_gets_one_warning_line(tmp_path):
     """A genome that diverges at dt but not at dt/2 fails the criterion, with one warning line."""
-    settings = EpisodeSettings(task=TaskSettings(steps=120), physics=PhysicsSettings(substeps=1))
+    settings = EpisodeSettings(task=TaskSettings(steps=120),
+                               physics=PhysicsSettings(substeps=1, integrator="implicitfast"),
+                               creature=FlatfishDesign(motor_time_constant=0.002))
     genome = random_genomes(settings, 2, seed=0)[1]
     result = timestep_convergence(genome, settings)
     assert result["fitness"] == math.inf and math.isfinite(result["fitness_half_dt"])

@@ -22,7 +22,9 @@ def test_default_physics_step_is_stable_for_a_thin_fast_fin():
 
 
 def test_physics_settings():
-    s = PhysicsSettings(substeps=4)
+    default = PhysicsSettings()
+    assert default.timestep == pytest.approx(1 / 120) and default.integrator == "rk4"
+    s = PhysicsSettings(substeps=4, integrator="implicitfast")
     assert s.timestep == pytest.approx(1 / 240)
     spec = mujoco.MjSpec()
     s.apply(spec)

@@ -19,8 +19,8 @@ INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
 @dataclass(frozen=True)
 class PhysicsSettings:
     control_dt: float = 1.0 / 60.0  # s, one step of the paper (one controller update)
-    substeps: int = 8  # physics steps per control step
-    integrator: str = "implicitfast"  # one of INTEGRATORS
+    substeps: int = 2  # physics steps per control step (dt = 1/120 s)
+    integrator: str = "rk4"  # one of INTEGRATORS (rk4: see docs/creature.md, "The timestep")
 
     def __post_init__(self) -> None:
         if isinstance(self.control_dt, bool) or not isinstance(self.control_dt, int | float) or \

@@ -27,7 +27,7 @@ class BrainConfig:
     # s: towards a joint limit a servo is commanded at most (distance to the limit) / limit_brake,
     # at every physics step, so that no gait drives a joint into its limit (docs/creature.md);
     # 0: the paper's literal servo (the oscillator's target as it is)
-    limit_brake: float = 0.02
+    limit_brake: float = 0.04
 
     def __post_init__(self) -> None:
         v = self.limit_brake

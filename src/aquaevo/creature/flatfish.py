@@ -34,7 +34,7 @@ class FlatfishDesign:
     eye_spacing: float = 0.20  # m, between the eye centres, across the head
     density: float = WATER_DENSITY  # kg/m^3, of every part
     joint_range: float = 60.0  # deg, each hinge's limit either way
-    motor_time_constant: float = 0.002  # s, each velocity servo's response time (sets its gain)
+    motor_time_constant: float = 0.008  # s, each velocity servo's response time (sets its gain)
     motor_torque: float = 20.0  # N m, the servo's torque limit
 
     def __post_init__(self) -> None:
