@@ -48,8 +48,8 @@ def main() -> None:
         print(f"  {drag} seed {seed}: {a['fitness']:.2f}, {a['fitness_half_dt']:.2f}, "
               f"{a['fitness_quarter_dt']:.2f}: "
               + ("converged" if a["timestep_converged"] else "NOT converged"))
-    print("| reading | seed | fitness | motionless | ratio | at dt/2 | at dt/4 | closest (m) | final (m) | "
-          "speed (m/s) | rear/front | wave | f (Hz) | lags (rad) | targets met |")
+    print("| reading | seed | fitness | motionless | ratio | at dt/2 | at dt/4 | closest (m) | "
+          "final (m) | speed (m/s) | rear/front | wave | f (Hz) | lags (rad) | targets met |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for drag, seed, a, t, _ in rows:
         w = a["wave"]
@@ -57,7 +57,8 @@ def main() -> None:
         change = (a["fitness_half_dt"] - a["fitness"]) / a["fitness"]
         change4 = (a["fitness_quarter_dt"] - a["fitness"]) / a["fitness"]
         print(f"| {drag} | {seed} | {a['fitness']:.0f} | {a['motionless_fitness']:.0f} | "
-              f"{a['fitness'] / a['motionless_fitness']:.3f} | {100 * change:+.2f} % | {100 * change4:+.2f} % | "
+              f"{a['fitness'] / a['motionless_fitness']:.3f} | {100 * change:+.2f} % | "
+              f"{100 * change4:+.2f} % | "
               f"{a['min_distance_m']:.2f} | {a['final_distance_m']:.2f} | "
               f"{a['speed_to_light_mps']:.3f} | {a['rear_to_front_activity']:.2f} | "
               f"{w['direction']} | {w['frequency_hz']:.2f} | {lags} | {sum(t.values())}/5 |")
