@@ -78,34 +78,55 @@ def test_guard_applies_at_every_physics_step():
     world = build_world(SETTINGS)
     model, data = world.model, mujoco.MjData(world.model)
     data.userdata[:] = random_genomes(SETTINGS, 1, seed=5)[0]
+    lim = np.radians(SETTINGS.creature.joint_range)
+    data.qpos[7:] = [0.97 * lim, -0.95 * lim, 0.9 * lim]  # start near the limits
     sl = state_slices(3)
-    for _ in range(SETTINGS.physics.substeps * 120):
+    between = 0  # physics steps that are not control steps and at which the guard acted
+    for k in range(1, SETTINGS.physics.substeps * 120 + 1):
         mujoco.mj_step(model, data)
         mujoco.mj_forward(model, data)
         target = data.plugin_state[world.brain_state][sl["target"]]
         np.testing.assert_array_equal(
             data.ctrl, servo_commands_reference(model, data, target, SETTINGS.brain))
+        between += int(k % SETTINGS.physics.substeps != 0 and not np.array_equal(data.ctrl, target))
+    assert between > 0
 
 
-def test_short_horizon_equals_a_python_driven_reference():
-    """20 control steps: native brain vs the reference twin setting ctrl on a brain-less copy."""
-    world = build_world(SETTINGS)
-    bare = build_spec(SETTINGS, brain=False).compile()
-    genome = random_genomes(SETTINGS, 1, seed=3)[0]
+@pytest.mark.parametrize("integrator", ["rk4", "implicitfast"])
+def test_short_horizon_equals_a_python_driven_reference(integrator):
+    """20 control steps: native brain vs the reference twin setting ctrl on a brain-less copy.
+    The twin's servo guard runs in a control callback, which MuJoCo calls at every RK4 stage,
+    as the plugin applies the guard at every stage."""
+    settings = replace(SETTINGS, physics=replace(SETTINGS.physics, integrator=integrator))
+    world = build_world(settings)
+    bare = build_spec(settings, brain=False).compile()
+    genome = random_genomes(settings, 1, seed=3)[0]
     d_native, d_ref = mujoco.MjData(world.model), mujoco.MjData(bare)
     d_native.userdata[:] = genome
+    lim = np.radians(settings.creature.joint_range)
+    d_native.qpos[7:] = d_ref.qpos[7:] = [0.97 * lim, -0.95 * lim, 0.9 * lim]  # guard at work
+    mujoco.mj_step(world.model, d_native, nstep=20 * settings.physics.substeps)
     phase = np.zeros(3)
-    for _ in range(20):
-        mujoco.mj_forward(bare, d_ref)
-        ref = control_step_reference(bare, d_ref, genome, SETTINGS.brain, world.layout, phase,
-                                     list(world.sensor_sites), world.light,
-                                     SETTINGS.physics.control_dt)
-        phase = ref["phase_next"]
-        for _ in range(SETTINGS.physics.substeps):  # the servo guard runs at every physics step
+    target = np.zeros(3)
+    guarded = []
+
+    def guard(m, d):
+        d.ctrl[:] = servo_commands_reference(m, d, target, settings.brain)
+        guarded.append(not np.array_equal(d.ctrl, target))
+
+    mujoco.set_mjcb_control(guard)
+    try:
+        for _ in range(20):
             mujoco.mj_forward(bare, d_ref)
-            d_ref.ctrl[:] = servo_commands_reference(bare, d_ref, ref["target"], SETTINGS.brain)
-            mujoco.mj_step(bare, d_ref)
-        mujoco.mj_step(world.model, d_native, nstep=SETTINGS.physics.substeps)
+            ref = control_step_reference(bare, d_ref, genome, settings.brain, world.layout,
+                                         phase, list(world.sensor_sites), world.light,
+                                         settings.physics.control_dt)
+            target[:] = ref["target"]
+            phase = ref["phase_next"]
+            mujoco.mj_step(bare, d_ref, nstep=settings.physics.substeps)
+    finally:
+        mujoco.set_mjcb_control(None)
+    assert sum(guarded) > 10  # the guard acted, at many stages
     np.testing.assert_allclose(d_native.qpos, d_ref.qpos, atol=1e-9)
     np.testing.assert_allclose(d_native.qvel, d_ref.qvel, atol=1e-8)
 
@@ -127,7 +148,7 @@ def test_extra_forward_calls_and_rk4_stages_do_not_change_the_episode():
     d.userdata[:] = genome
     mujoco.mj_step(rk4.model, d, nstep=SETTINGS.physics.substeps * 5)
     st = d.plugin_state[rk4.brain_state]
-    assert st[state_slices(3)["ticks"]] == 5  # one control step per 8 physics steps, not per stage
+    assert st[state_slices(3)["ticks"]] == 5  # one control step per `substeps` steps, not per stage
 
 
 def test_other_models_in_the_process_are_undisturbed():

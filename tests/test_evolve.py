@@ -86,11 +86,15 @@ def test_an_unconverged_elite_gets_one_warning_line(tmp_path):
     assert not result["passed"]
     warning = convergence_warning(result)
     assert warning.startswith("warning:") and "\n" not in warning and "diverged" in warning
-    # a genome that passes has none
+    # a creature that holds still (every R output at its floor) scores the same at any step
     settings = EpisodeSettings(task=TaskSettings(steps=120))
-    result = timestep_convergence(genome, settings)
-    assert result["passed"] == (max(result["change_half_dt"], result["change_quarter_dt"]) <= 0.03)
-    assert (convergence_warning(result) is None) == result["passed"]
+    still = np.zeros(settings.layout.size)
+    parts = settings.layout.unpack(still)
+    parts["W1"][26, :] = 5.0  # a constant input (cos of the right eye's angle) ...
+    parts["W2"][:, 0::2] = -1.0  # ... drives every R output to -1: R = 0
+    result = timestep_convergence(still, settings)
+    assert result["passed"] and result["change_quarter_dt"] < 1e-6
+    assert convergence_warning(result) is None
 
 
 def test_a_run_without_a_converged_elite_warns_on_one_line_and_exits_0(tmp_path):

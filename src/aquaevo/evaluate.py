@@ -154,9 +154,10 @@ class Recording:
     sensor_pos: np.ndarray  # (T, nsensor, 3) m
     joint_angle: np.ndarray  # (T, nact) rad
     joint_speed: np.ndarray  # (T, nact) rad/s
-    target: np.ndarray  # (T, nact) rad/s, the servo commands set at that control step
+    target: np.ndarray  # (T, nact) rad/s, the oscillators' targets set at that control step
     R: np.ndarray  # (T, nact) rad/s, oscillator amplitudes (network outputs)
     Omega: np.ndarray  # (T, nact) rad/s, oscillator frequencies (network outputs)
+    command: np.ndarray  # (T, nact) rad/s, what the servos receive then (target after the guard)
     fitness: float  # eq. (4), +inf if diverged
     diverged: bool
     body_names: tuple[str, ...]
@@ -182,7 +183,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     sl = state_slices(n)
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
-                           "joint_speed", "target", "R", "Omega")}
+                           "joint_speed", "target", "R", "Omega", "command")}
     forces = []
     for t in range(T):
         mujoco.mj_forward(model, data)
@@ -196,6 +197,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["target"].append(st[sl["target"]].copy())
         out["R"].append(st[sl["R"]].copy())
         out["Omega"].append(st[sl["Omega"]].copy())
+        out["command"].append(data.ctrl[:n].copy())
         if water_forces:
             from aquaevo.water.reference import reference_wrenches
 

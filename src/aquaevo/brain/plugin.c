@@ -318,7 +318,7 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
   }
 }
 
-// every physics step: the servo's command is the control step's target, except that towards a
+// every physics step (and every RK4 stage): the servo's command is the control step's target, except that towards a
 // joint limit it may ask at most (distance to the limit) / limit_brake: the joint then closes in
 // on its limit exponentially (time constant limit_brake) and never drives into it, so the soft
 // limit constraint, whose give depends on the timestep, stays out of the gait. A continuous
@@ -328,8 +328,8 @@ static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* 
                               mjtNum* ctrl) {
   for (int i = 0; i < c->nact; i++) {
     mjtNum u = target[i];
-    if (c->limit_brake > 0 && c->act_limited[i]) {
-      mjtNum q = d->qpos[c->act_qpos[i]];
+    mjtNum q = d->qpos[c->act_qpos[i]];
+    if (c->limit_brake > 0 && c->act_limited[i] && isfinite(q)) {  // a diverged state: as it is
       mjtNum up = (c->act_range[2 * i + 1] - q) / c->limit_brake;
       mjtNum down = (c->act_range[2 * i] - q) / c->limit_brake;
       if (u > up) u = up;
@@ -374,9 +374,11 @@ static void ab_compute(const mjModel* m, mjData* d, int instance, int capability
   (void)capability_bit;
   const abConfig* c = (const abConfig*)d->plugin_data[instance];
   mjtNum* st = d->plugin_state + m->plugin_stateadr[instance];
-  if (!c || d->time != st[S_TIME0]) return;  // not the start of a step: an RK4 stage
-  long step = (long)st[S_STEP];
-  if (step % c->substeps == 0) ab_control_step(c, m, d, st);
+  if (!c) return;
+  // the control step runs at the start of a step only, never at RK4's intermediate stages
+  if (d->time == st[S_TIME0] && (long)st[S_STEP] % c->substeps == 0) ab_control_step(c, m, d, st);
+  // the guard is part of the servo's continuous dynamics: at every stage, from that stage's angles
+  // (held over RK4's stages it would be a zero-order hold, first order in dt)
   ab_servo_commands(c, d, st + S_PHASE + 4 * c->nact, d->ctrl);
 }
 

@@ -86,6 +86,8 @@ def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target:
         if not model.jnt_limited[joint]:
             continue
         q = data.qpos[model.jnt_qposadr[joint]]
+        if not np.isfinite(q):
+            continue
         lo, hi = model.jnt_range[joint]
         command[i] = min(command[i], (hi - q) / config.limit_brake)
         command[i] = max(command[i], (lo - q) / config.limit_brake)

@@ -533,24 +533,6 @@ static void aq_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
   (void)instance;
 }
 
-// qfrc_passive += J_b(ref)^T (F, T): each dof j of the chain from body b to the world gets
-// cdof_j . (T + (ref - c) x F, F), c the subtree centre of mass that cdof is expressed at. The same
-// generalized force as mj_applyFT, without its dense Jacobians (cheaper for short chains).
-static void aq_add_wrench(const mjModel* m, mjData* d, const mjtNum F[3], const mjtNum T[3],
-                          const mjtNum ref[3], int b) {
-  int body = b;
-  while (body > 0 && m->body_dofnum[body] == 0) body = m->body_parentid[body];
-  if (body <= 0) return;
-  mjtNum r[3], Tc[3];
-  v_sub(r, ref, d->subtree_com + 3 * m->body_rootid[b]);
-  v_cross(Tc, r, F);
-  v_add(Tc, T);
-  for (int j = m->body_dofadr[body] + m->body_dofnum[body] - 1; j >= 0; j = m->dof_parentid[j]) {
-    const mjtNum* cdof = d->cdof + 6 * j;
-    d->qfrc_passive[j] += v_dot(cdof, Tc) + v_dot(cdof + 3, F);
-  }
-}
-
 static void aq_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   (void)capability_bit;
   const aqWater* W = (const aqWater*)d->plugin_data[instance];
@@ -564,7 +546,7 @@ static void aq_compute(const mjModel* m, mjData* d, int instance, int capability
     for (; i < W->ngeom && W->geom[i].body == b; i++) {
       aq_geom_wrench(W, m, d, W->geom + i, ref, gravity_on, F, T);
     }
-    aq_add_wrench(m, d, F, T, ref, b);
+    mj_applyFT(m, d, F, T, ref, b, d->qfrc_passive);
   }
 }
 
