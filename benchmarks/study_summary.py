@@ -49,8 +49,9 @@ def main() -> None:
               f"{a['fitness_quarter_dt']:.2f}: "
               + ("converged" if a["timestep_converged"] else "NOT converged"))
     print("| reading | seed | fitness | motionless | ratio | at dt/2 | at dt/4 | closest (m) | "
-          "final (m) | speed (m/s) | rear/front | wave | f (Hz) | lags (rad) | targets met |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "final (m) | speed (m/s) | angle/limit | rear/front | wave | f (Hz) | lags (rad) | "
+          "targets met |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for drag, seed, a, t, _ in rows:
         w = a["wave"]
         lags = ", ".join("-" if v is None else f"{v:+.2f}" for v in w["phase_lag_rad"])
@@ -60,13 +61,14 @@ def main() -> None:
               f"{a['fitness'] / a['motionless_fitness']:.3f} | {100 * change:+.2f} % | "
               f"{100 * change4:+.2f} % | "
               f"{a['min_distance_m']:.2f} | {a['final_distance_m']:.2f} | "
-              f"{a['speed_to_light_mps']:.3f} | {a['rear_to_front_activity']:.2f} | "
+              f"{a['speed_to_light_mps']:.3f} | {a['largest_angle_over_limit']:.3f} | "
+              f"{a['rear_to_front_activity']:.2f} | "
               f"{w['direction']} | {w['frequency_hz']:.2f} | {lags} | {sum(t.values())}/5 |")
     for drag in sorted({r[0] for r in rows}):
         sel = [r for r in rows if r[0] == drag]
         print(f"\n{drag}: {len(sel)} seeds")
         for key in ("fitness", "min_distance_m", "final_distance_m", "speed_to_light_mps",
-                    "rear_to_front_activity"):
+                    "largest_angle_over_limit", "rear_to_front_activity"):
             v = np.array([r[2][key] for r in sel], dtype=float)
             print(f"  {key}: median {np.median(v):.3f}, range {v.min():.3f} - {v.max():.3f}")
         freq = np.array([r[2]["wave"]["frequency_hz"] for r in sel])

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from aquaevo.analysis import output_amplitude, travelling_wave
+from aquaevo.evaluate import record
+from aquaevo.run import load_elite, saved_settings
 
 from conftest import small_run_config
 
@@ -84,7 +86,8 @@ def test_analyze_cli_contract(tmp_path):
     doc = json.loads(out.stdout)
     for key in ("fitness", "motionless_fitness", "min_distance_m", "final_distance_m",
                 "speed_to_light_mps", "fitness_half_dt", "fitness_quarter_dt",
-                "timestep_converged", "rear_to_front_activity", "wave"):
+                "timestep_converged", "largest_angle_over_limit", "rear_to_front_activity",
+                "wave"):
         assert key in doc, key
     # the criterion: both refinements within 3 % of f(dt)
     changes = [abs(doc[k] - doc["fitness"]) / doc["fitness"]
@@ -96,6 +99,10 @@ def test_analyze_cli_contract(tmp_path):
     with np.load(tmp_path / "r" / "elite.npz") as z:
         assert doc["fitness"] == float(z["fitness"])  # the same code path, bit for bit
     assert doc["min_distance_m"] <= doc["final_distance_m"]
+    settings = saved_settings(tmp_path / "r").episode
+    rec = record(load_elite(tmp_path / "r", settings.layout.size)[0], settings)
+    assert doc["largest_angle_over_limit"] == pytest.approx(
+        np.abs(rec.joint_angle).max() / np.radians(60), rel=1e-12)
     assert 0 < doc["motionless_fitness"] < 2 * 121 * 5.5
     text = subprocess.run([sys.executable, "-m", "aquaevo.cli", "analyze", tmp_path / "r"],
                           capture_output=True, text=True, check=True).stdout

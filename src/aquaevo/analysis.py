@@ -12,6 +12,8 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
 - ``fitness_half_dt``, ``fitness_quarter_dt``: eq. (4) re-simulated at half and a quarter of the
   physics timestep; ``timestep_converged``: both within 3 % of ``fitness`` (the convergence
   criterion of ``aquaevo.validate_creature``: a real gait survives a finer timestep);
+- ``largest_angle_over_limit``: the largest |joint angle| over its joint's limit, at any control
+  step (1.0: at the stop; more: pushed past it, where the soft limit constraint gives way);
 - ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's; an
   output's amplitude is sqrt(2) x the standard deviation of its servo command (rad/s), which is A
   for a sinusoid of amplitude A;
@@ -106,6 +108,15 @@ def motionless_fitness(settings: EpisodeSettings) -> float:
     return total
 
 
+def joint_limits(model: mujoco.MjModel) -> np.ndarray:
+    """(n_act,) rad: each servo's joint limit, the larger side (inf where the joint is free)."""
+    out = []
+    for i in range(model.nu):
+        j = model.actuator_trnid[i, 0]
+        out.append(np.max(np.abs(model.jnt_range[j])) if model.jnt_limited[j] else np.inf)
+    return np.array(out)
+
+
 def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
@@ -130,6 +141,8 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "fitness_half_dt": _finite_or_none(conv["fitness_half_dt"]),
         "fitness_quarter_dt": _finite_or_none(conv["fitness_quarter_dt"]),
         "timestep_converged": conv["passed"],
+        "largest_angle_over_limit": _finite_or_none(float(np.max(
+            np.abs(rec.joint_angle) / joint_limits(world.model)))),
         "rear_to_front_activity": _finite_or_none(activity),
         "wave": travelling_wave(rec.joint_angle, settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
@@ -159,6 +172,7 @@ def format_analysis(a: dict) -> str:
         f"distance to the light   closest {a['min_distance_m']:.3f} m, "
         f"final {a['final_distance_m']:.3f} m",
         f"speed towards the light {a['speed_to_light_mps']:.3f} m/s",
+        f"largest angle / limit   {num(a['largest_angle_over_limit'], '.3f')}",
         f"rear / front activity   {num(a['rear_to_front_activity'], '.3f')}   "
         f"(output amplitudes {', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
         "rad/s, front to rear)",

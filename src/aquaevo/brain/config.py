@@ -26,7 +26,9 @@ class BrainConfig:
     normalize: bool = True  # scale the inputs to ~[-1, 1] (a departure, see docs/creature.md)
     # s: towards a joint limit a servo is commanded at most (distance to the limit) / limit_brake,
     # at every physics step, so that no gait drives a joint into its limit (docs/creature.md);
-    # 0: the paper's literal servo (the oscillator's target as it is)
+    # 0: the paper's literal servo (the oscillator's target as it is). With the servo's own time
+    # constant tau the approach is overdamped for limit_brake >= 4 tau (damping ratio
+    # 0.5 sqrt(limit_brake / tau)); shorter brakes overshoot into the stop
     limit_brake: float = 0.04
 
     def __post_init__(self) -> None:
