@@ -10,7 +10,7 @@ from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import FlatfishDesign
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
 from aquaevo.task.world import build_spec
-from aquaevo.validate_creature import joint_speed_excess, random_genomes
+from aquaevo.validate_creature import SPEED_TOL, joint_speed_excess, random_genomes
 
 SETTINGS = EpisodeSettings()
 
@@ -65,7 +65,7 @@ def test_joint_speed_check_catches_a_chattering_servo():
     genomes = random_genomes(SETTINGS, 3, seed=0)
     chattering = EpisodeSettings(creature=FlatfishDesign(motor_time_constant=0.0002))
     assert max(joint_speed_excess(chattering, g) for g in genomes) > 0.5
-    assert max(joint_speed_excess(SETTINGS, g) for g in genomes) <= 0.10
+    assert max(joint_speed_excess(SETTINGS, g) for g in genomes) <= SPEED_TOL
 
 
 def sensor_angles(light, yaw=0.0, pitch=0.0):

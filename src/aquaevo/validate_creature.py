@@ -9,12 +9,13 @@
   between dt/2 and dt/4 (see docs/creature.md), which is sensitivity, not discretisation error. For
   random genomes the check is therefore on the median over a handful; evolved elites (regular
   gaits) are checked one by one.
-- ``joint_speed_excess``: over an episode, no joint moves more than 10 % faster than the largest
-  speed any servo was commanded. A servo chattering against its torque limit overshoots by factors
-  of 2-40 (NOTES-mujoco.md; reproduced here with one gain for every joint). The bound is taken over
-  the creature, not joint by joint: a joint commanded to little is legitimately swung by its
-  neighbours (measured: a middle joint commanded 0 rad/s driven to 2.7 rad/s while the head
-  joint's servo starts at its torque limit), which is physics, not an artefact.
+- ``joint_speed_excess``: over an episode, no joint moves more than 20 % faster than the largest
+  speed any servo was commanded. A servo chattering against its torque limit or beyond its
+  integrator's stability overshoots by +25 % to factors of 40 (docs/creature.md's timestep table;
+  NOTES-mujoco.md). The bound is taken over the creature, not joint by joint: the water and the
+  neighbouring joints legitimately swing a joint (with the default 8 ms servos, evolved elites
+  reach +16 %, the same at dt, dt/2 and dt/4: physics, not an artefact; round 1's 2 ms servos
+  allowed a bound of 10 %).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from aquaevo.task.world import EpisodeSettings, build_world
 from aquaevo.water.checks import Check
 
 HALF_DT_TOL = 0.03  # the convergence criterion's tolerance, a fraction of f(dt)
-SPEED_TOL = 0.10
+SPEED_TOL = 0.20
 
 
 def refined(settings: EpisodeSettings, factor: int) -> EpisodeSettings:
