@@ -105,7 +105,7 @@ def main() -> None:
     for i in range(cmd.shape[1]):
         ax.plot(steps, cmd[:, i], lw=1.3, label=f"actuator {i + 1}")
     ax.set_xlabel("step (1/60 s)")
-    ax.set_ylabel("servo command, rad/s")
+    ax.set_ylabel("oscillator target (actuator output), rad/s")
     ax.set_title(f"pressure seed {best[1]} elite: actuator outputs, steps 0-100", fontsize=10)
     ax.legend(frameon=False, fontsize=8)
     ax.grid(alpha=0.3)

@@ -1,9 +1,10 @@
 """``aquaevo report DIR``: the paper's figures for a run, and a page gathering them.
 
 ``DIR/figures/``: ``fitness.png`` (best / mean / worst per generation), ``actuators.png`` (fig. 8:
-the three servo commands over steps 0-100), ``snapshots.png`` (fig. 7: the elite every 150 steps
-from a fixed camera), ``trajectory.png`` (the head's path, top and side views, with the light);
-``DIR/report.html`` with the run's settings and timing and a link to ``replay.html``. Works on a run
+the three oscillator targets, the network's actuator outputs, over steps 0-100), ``snapshots.png``
+(fig. 7: the elite every 150 steps from a fixed camera), ``trajectory.png`` (the head's path, top
+and side views, with the light); ``DIR/report.html`` with the run's settings and timing, the
+timestep convergence check, and a link to ``replay.html``. Works on a run
 in progress (it uses the elite so far).
 """
 
@@ -29,7 +30,7 @@ SNAPSHOT_EVERY = 150  # fig. 7: every 150 steps
 
 def actuator_series(recording: Recording, steps: int = ACTUATOR_STEPS) -> tuple[np.ndarray,
                                                                                  np.ndarray]:
-    """(control steps 0..steps, servo commands (steps + 1, n_act) rad/s): what fig. 8 plots."""
+    """(control steps 0..steps, oscillator targets (steps + 1, n_act) rad/s): what fig. 8 plots."""
     n = min(steps, len(recording.target) - 1)
     return np.arange(n + 1), recording.target[: n + 1]
 
@@ -60,7 +61,7 @@ def plot_actuators(recording: Recording, path: Path) -> plt.Figure:
         ax.plot(steps, target[:, i], lw=1.4, label=f"actuator {i + 1}"
                 + (" (front)" if i == 0 else " (rear)" if i == target.shape[1] - 1 else ""))
     ax.set_xlabel("step (1/60 s)")
-    ax.set_ylabel("servo command, rad/s")
+    ax.set_ylabel("oscillator target (actuator output), rad/s")
     ax.set_title("actuator outputs, steps 0-100 (cf. the paper's fig. 8)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(frameon=False, fontsize=8)
@@ -151,7 +152,8 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
         f'<figure><img src="figures/{name}.png" alt="{name}"><figcaption>{cap}</figcaption>'
         "</figure>" for name, cap in (
             ("fitness", "best, mean and worst fitness per generation"),
-            ("actuators", "the elite's servo commands over steps 0-100 (fig. 8)"),
+            ("actuators", "the elite's actuator outputs (oscillator targets), steps 0-100 "
+             "(fig. 8)"),
             ("snapshots", "the elite every 150 steps, fixed camera (fig. 7)"),
             ("trajectory", "the head's path, top and side views")))
     page = f"""<!DOCTYPE html>
