@@ -16,15 +16,18 @@ from pathlib import Path
 
 import numpy as np
 
+from aquaevo.analysis import joint_limits
 from aquaevo.evaluate import Evaluator, record
 from aquaevo.run import load_elite, saved_settings
+from aquaevo.task.world import build_world
 from aquaevo.validate_creature import refined
 
 
 def limit_use(genome: np.ndarray, settings) -> tuple[float, list[float]]:
     """(largest |angle| / limit over all joints, share of steps within 2 % of a limit per joint)"""
-    rec = record(genome, settings)
-    angle = np.abs(rec.joint_angle) / np.radians(settings.creature.joint_range)
+    world = build_world(settings)
+    rec = record(genome, world=world)
+    angle = np.abs(rec.joint_angle) / joint_limits(world.model)
     return float(angle.max()), [float(np.mean(a > 0.98)) for a in angle.T]
 
 

@@ -40,10 +40,6 @@ def refined(settings: EpisodeSettings, factor: int) -> EpisodeSettings:
                                              substeps=factor * settings.physics.substeps))
 
 
-def half_timestep(settings: EpisodeSettings) -> EpisodeSettings:
-    return refined(settings, 2)
-
-
 def relative_change(f: float, f_fine: float) -> float:
     """|f_fine - f| / f; inf when either diverged."""
     return abs(f_fine - f) / abs(f) if np.isfinite(f) and np.isfinite(f_fine) else np.inf
@@ -112,7 +108,7 @@ def creature_checks(genomes: np.ndarray, settings: EpisodeSettings | None = None
                                     bool(change <= HALF_DT_TOL), HALF_DT_TOL, "eq. (4)"))
     else:
         f = Evaluator(settings).evaluate(genomes, reuse=False).fitness
-        f2 = Evaluator(half_timestep(settings)).evaluate(genomes, reuse=False).fitness
+        f2 = Evaluator(refined(settings, 2)).evaluate(genomes, reuse=False).fitness
         change = np.array([relative_change(a, b) for a, b in zip(f, f2, strict=True)])
         median = float(np.median(change))
         checks.append(Check(f"creature_{label}_median_fitness_change_at_half_dt", 0.0, median,

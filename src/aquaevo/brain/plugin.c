@@ -318,12 +318,13 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
   }
 }
 
-// every physics step (and every RK4 stage): the servo's command is the control step's target, except that towards a
-// joint limit it may ask at most (distance to the limit) / limit_brake: the joint then closes in
-// on its limit exponentially (time constant limit_brake) and never drives into it, so the soft
-// limit constraint, whose give depends on the timestep, stays out of the gait. A continuous
-// (Lipschitz) function of the joint angle, evaluated at the physics rate, so that it converges as
-// the timestep shrinks. limit_brake = 0: the paper's literal servo, the target as it is.
+// every physics step (and every RK4 stage): the servo's command is the control step's target,
+// except that towards a joint limit it may ask at most (distance to the limit) / limit_brake: the
+// joint then closes in on its limit exponentially (time constant limit_brake) and never drives
+// into it, so the soft limit constraint, whose give depends on the timestep, stays out of the
+// gait. A continuous (Lipschitz) function of the joint angle, evaluated inside the continuous
+// dynamics, so that it converges as the timestep shrinks. limit_brake = 0: the paper's literal
+// servo, the target as it is.
 static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* target,
                               mjtNum* ctrl) {
   for (int i = 0; i < c->nact; i++) {
