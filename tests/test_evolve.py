@@ -99,14 +99,18 @@ def test_an_unconverged_elite_gets_one_warning_line(tmp_path):
 
 def test_a_run_without_a_converged_elite_warns_on_one_line_and_exits_0(tmp_path):
     """RK4 (explicit) with a 10 us servo at one step per control step: every genome diverges.
-    The run finishes with status 0 and one warning line, on stderr and in run.log."""
+    The run warns before it starts that the servos are beyond RK4's stability, finishes with
+    status 0 and one warning line about convergence, each on stderr and in run.log."""
     cfg = small_config(tmp_path, generations=2, extra=(
         '[physics]\nsubsteps = 1\nintegrator = "rk4"\n[creature]\n'
         "motor_time_constant = 0.00001\n"))
     out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "r", "--quiet")
     warnings = [line for line in out.stderr.splitlines() if line.startswith("warning:")]
-    assert len(warnings) == 1 and "timestep convergence" in warnings[0]
-    assert warnings[0] in (tmp_path / "r" / "run.log").read_text()
+    assert len(warnings) == 2
+    assert "servos' fastest coupled mode" in warnings[0]
+    assert "timestep convergence" in warnings[1]
+    log = (tmp_path / "r" / "run.log").read_text()
+    assert warnings[0] in log and warnings[1] in log
 
 
 def test_same_seed_same_history_across_reruns_and_threads(tmp_path):

@@ -136,3 +136,30 @@ def test_replay_page_draws_and_plays_in_headless_chromium(tmp_path):
     assert canvas.std() > 10  # not blank
     assert 600 > frame2 > frame1 >= 0  # it plays by itself
     assert not np.array_equal(first, second)
+
+
+@pytest.mark.skipif(chromium_path() is None,
+                    reason="chromium is not installed (make setup installs Debian's chromium "
+                           "when run as root)")
+def test_replay_page_draws_a_mesh_creature_in_headless_chromium(tmp_path):
+    """The example MJCF creature: boxes, a sphere and a triangle mesh, all drawn."""
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "creature.xml"
+    (tmp_path / "small.toml").write_text(small_run_config(steps=300, generations=1))
+    run_dir = tmp_path / "mesh"
+    aquaevo("evolve", "--config", tmp_path / "small.toml", "--creature", example, "--out",
+            run_dir, "--quiet")
+    aquaevo("replay", run_dir)
+    browser = Browser()
+    try:
+        browser.open((run_dir / "replay.html").as_uri(), wait=0.6)
+        drawn = browser.evaluate("JSON.stringify(window.__geoms)")
+        shot = iio.imread(browser.screenshot())
+    finally:
+        browser.close()
+    assert browser.errors == []
+    import json
+
+    assert json.loads(drawn) == {"box": 2, "sphere": 1, "mesh": 1, "triangles": 12}
+    assert shot[:500, :, :3].astype(float).std() > 10

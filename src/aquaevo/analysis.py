@@ -53,10 +53,12 @@ LAG_MARGIN = 0.15  # rad: lags within this of 0 or pi give no direction
 FREQ_RANGE = (0.1, 5.0)  # Hz, searched on a 0.005 Hz grid, then refined to 0.0002 Hz
 
 
-def travelling_wave(angles: np.ndarray, dt: float) -> dict:
-    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s; see the module."""
-    angles = np.asarray(angles, dtype=float)
-    x = angles - angles.mean(axis=0)
+def dominant_frequency(signals: np.ndarray, dt: float) -> tuple[float, np.ndarray]:
+    """The f in FREQ_RANGE maximising the summed power of signals (T, n) sampled every ``dt``
+    s, each less its mean (a 0.005 Hz grid, refined to 0.0002 Hz around its peak), and each
+    signal's complex coefficient sum_t x(t) e^(-i 2 pi f t) there."""
+    x = np.asarray(signals, dtype=float)
+    x = x - x.mean(axis=0)
     t = np.arange(len(x)) * dt
 
     def peak(grid):
@@ -67,6 +69,13 @@ def travelling_wave(angles: np.ndarray, dt: float) -> dict:
     f0, _ = peak(np.arange(FREQ_RANGE[0], FREQ_RANGE[1] + 1e-9, 0.005))
     lo, hi = max(FREQ_RANGE[0], f0 - 0.005), min(FREQ_RANGE[1], f0 + 0.005)
     frequency, c = peak(np.arange(lo, hi + 1e-12, 0.0002))
+    return float(frequency), c
+
+
+def travelling_wave(angles: np.ndarray, dt: float) -> dict:
+    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s; see the module."""
+    x = np.asarray(angles, dtype=float)
+    frequency, c = dominant_frequency(x, dt)
     amplitude = 2 * np.abs(c) / len(x)
     phase = np.angle(c)
     moving = (amplitude >= MIN_AMPLITUDE) & (amplitude >= MIN_RELATIVE_AMPLITUDE * amplitude.max())
@@ -132,6 +141,10 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)
     activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
+    from aquaevo.swimming import swimming_measures
+
+    swimming = swimming_measures(rec, world.model, light, settings.creature.root,
+                                 settings.physics.control_dt)
     return {
         "fitness": _finite_or_none(rec.fitness),
         "motionless_fitness": motionless_fitness(settings),
@@ -147,6 +160,8 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "wave": travelling_wave(rec.joint_angle, settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
         "diverged": rec.diverged,
+        "creature": settings.creature.kind,
+        **swimming,
     }
 
 
@@ -176,6 +191,13 @@ def format_analysis(a: dict) -> str:
         f"rear / front activity   {num(a['rear_to_front_activity'], '.3f')}   "
         f"(output amplitudes {', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
         "rad/s, front to rear)",
+        f"body length             {a['body_length_m']:.3f} m; steady window "
+        f"{a['steady_window_s'][0]:.2f}-{a['steady_window_s'][1]:.2f} s",
+        f"speed                   {num(a['body_lengths_per_s'], '.3f')} body lengths/s",
+        f"tail beat               {num(a['beat_frequency_hz'], '.3f')} Hz, peak-to-peak "
+        f"{num(a['tail_amplitude_m'], '.3f')} m; Strouhal {num(a['strouhal'], '.3f')}",
+        f"slip ratio              {num(a['slip_ratio'], '.3f')}; cost of transport "
+        f"{num(a['cost_of_transport'], '.3f')} J/(kg m)",
         f"wave                    {w['direction']}, {w['frequency_hz']:.3f} Hz, lags [{lags}] "
         f"rad, amplitudes [{', '.join(f'{v:.2f}' for v in w['amplitude_rad'])}] rad",
     ])

@@ -48,6 +48,20 @@ def _evolve(args: argparse.Namespace) -> int:
         flags["ga"]["population"] = args.population
     if args.steps is not None:
         flags["task"]["steps"] = args.steps
+    def with_creature(base):
+        """``--creature`` wins over the config's [creature] (whose keys stay when it names the
+        same built-in kind)."""
+        if not args.creature:
+            return base
+        from dataclasses import replace
+
+        from aquaevo.creature import creature_named
+
+        chosen = creature_named(args.creature)
+        if chosen.kind == base.creature.kind and chosen.kind != "mjcf":
+            return base
+        return replace(base, creature=chosen)
+
     try:
         if args.resume:
             run_dir = Path(args.resume)
@@ -55,14 +69,14 @@ def _evolve(args: argparse.Namespace) -> int:
                 raise RunError(f"--out {args.out} and --resume {args.resume} name different "
                                "directories")
             asked = None
-            if args.config or any(flags.values()):
+            if args.config or any(flags.values()) or args.creature:
                 base = load_settings(args.config) if args.config else saved_settings(run_dir)
-                asked = replace_settings(base, **flags)
+                asked = replace_settings(with_creature(base), **flags)
             summary = evolve(asked, run_dir, threads=args.threads, resume=True,
                              progress=not args.quiet)
         else:
             base = load_settings(args.config) if args.config else Settings()
-            settings = replace_settings(base, **flags)
+            settings = replace_settings(with_creature(base), **flags)
             if args.out:
                 run_dir = Path(args.out)
             else:
@@ -72,6 +86,10 @@ def _evolve(args: argparse.Namespace) -> int:
                 while run_dir.exists():
                     run_dir = Path("runs") / f"{stamp}-seed{settings.run.seed}-{k}"
                     k += 1
+            from aquaevo.run import creature_warnings
+
+            for line in creature_warnings(settings):
+                print(line, file=sys.stderr)
             summary = evolve(settings, run_dir, threads=args.threads, force=args.force,
                              progress=not args.quiet)
     except (RunError, ValueError) as err:
@@ -248,6 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="FILE.toml", help="settings (sections water, physics, "
                    "creature, brain, task, ga, run)")
     p.add_argument("--out", metavar="DIR", help="run directory (default: runs/<time>-seed<S>)")
+    p.add_argument("--creature", metavar="NAME", help="flatfish (default), eel, fish, or an "
+                   "MJCF creature file ending in .xml; wins over the config's [creature]")
     p.add_argument("--seed", type=_nonnegative_int, help="random seed (run.seed, default 0)")
     p.add_argument("--generations", type=_positive_int, help="run.generations (default 500)")
     p.add_argument("--population", type=_positive_int, help="ga.population (default 20)")

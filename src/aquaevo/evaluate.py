@@ -21,6 +21,7 @@ import numpy as np
 from mujoco import batch as mj_batch
 
 from aquaevo.brain.reference import state_slices
+from aquaevo.creature.base import rest_geometry
 from aquaevo.task.world import EpisodeSettings, World, build_world
 
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -161,6 +162,10 @@ class Recording:
     fitness: float  # eq. (4), +inf if diverged
     diverged: bool
     body_names: tuple[str, ...]
+    com: np.ndarray  # (T, 3) m, the creature's centre of mass
+    tip: np.ndarray  # (T, 3) m, its tail tip (the ``tip`` site, else its rear-most point)
+    positive_work: np.ndarray  # (T,) J, sum over physics steps so far of max(0, servo power) dt
+    mass: float  # kg, the creature's
     water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
 
 
@@ -183,10 +188,27 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     sl = state_slices(n)
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
-                           "joint_speed", "target", "R", "Omega", "command")}
+                           "joint_speed", "target", "R", "Omega", "command", "com", "tip",
+                           "positive_work")}
     forces = []
+    root = bodies[0]
+    if s.creature.tip_site is not None:
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s.creature.tip_site)
+
+        def tip():
+            return data.site_xpos[site].copy()
+    else:
+        rest = rest_geometry(model, root)
+
+        def tip():
+            b = rest["rear_body"]
+            return data.xpos[b] + data.xmat[b].reshape(3, 3) @ rest["rear_point"]
+    work = 0.0
     for t in range(T):
         mujoco.mj_forward(model, data)
+        out["com"].append(data.subtree_com[root].copy())
+        out["tip"].append(tip())
+        out["positive_work"].append(work)
         st = data.plugin_state[world.brain_state]
         out["time"].append(data.time)
         out["body_pos"].append(data.xpos[bodies].copy())
@@ -203,10 +225,15 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
 
             forces.append(reference_wrenches(model, data, s.water)[bodies, :3])
         if t < T - 1:
-            mujoco.mj_step(model, data, nstep=s.physics.substeps)
+            for k in range(s.physics.substeps):
+                if k:
+                    mujoco.mj_forward(model, data)  # the power at this physics step's start
+                power = data.actuator_force[:n] * data.actuator_velocity[:n]
+                work += float(np.maximum(power, 0.0).sum()) * model.opt.timestep
+                mujoco.mj_step(model, data)
     st = data.plugin_state[world.brain_state]
     diverged = bool(st[sl["diverged"]]) or _warned(data)
     return Recording(**{k: np.array(v) for k, v in out.items()},
                      fitness=float("inf") if diverged else float(st[sl["fitness"]]),
-                     diverged=diverged, body_names=names,
+                     diverged=diverged, body_names=names, mass=float(model.body_subtreemass[root]),
                      water_force=np.array(forces) if water_forces else None)

@@ -20,6 +20,7 @@ import json
 import math
 import os
 import platform
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ import numpy as np
 import tomli_w
 
 from aquaevo import __version__
+from aquaevo.creature.mjcf import MESH_FOLDER
 from aquaevo.evaluate import Evaluator
 from aquaevo.optim.ga import GA
 from aquaevo.settings import Settings, load_settings, settings_to_dict
@@ -37,6 +39,7 @@ from aquaevo.validate_creature import convergence_warning, timestep_convergence
 
 CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG = (
     "config.toml", "history.csv", "elite.npz", "checkpoint.npz", "checkpoint.prev.npz", "run.log")
+CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FOLDER)
 RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
 HEADER = "generation,best,mean,worst,diverged,elapsed_s"
 
@@ -194,7 +197,9 @@ def settings_difference(a: Settings, b: Settings) -> list[str]:
     return out
 
 
-def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> None:
+def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
+    """Create (or, with ``force``, empty) the run directory and write its config; the
+    settings of the run (an MJCF creature: its copy in the run directory)."""
     if run_dir.exists() and not run_dir.is_dir():
         raise RunError(f"--out {run_dir} exists and is not a directory")
     existing = [n for n in RUN_FILES if (run_dir / n).exists()]
@@ -202,13 +207,18 @@ def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> None:
         raise RunError(f"{run_dir} already holds a run ({', '.join(existing)}); resume it with "
                        f"--resume {run_dir}, or start over with --force")
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in (*RUN_FILES, CHECKPOINT + ".tmp", ELITE + ".tmp"):
+    for name in (*RUN_FILES, CHECKPOINT + ".tmp", ELITE + ".tmp", CREATURE_FILE):
         (run_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(run_dir / MESH_FOLDER, ignore_errors=True)
     doc = settings_to_dict(settings)
+    if settings.creature.kind == "mjcf":  # the run keeps its own copy, relative to itself
+        settings.creature.copy_into(run_dir)
+        doc["creature"]["path"] = CREATURE_FILE
     doc["versions"] = versions()
     (run_dir / CONFIG).write_text(
         "# aquaevo run: fully resolved settings (edit nothing: --resume checks them)\n"
         + tomli_w.dumps(doc))
+    return saved_settings(run_dir)
 
 
 def newest_checkpoint(run_dir: Path, log: RunLog) -> Checkpoint | None:
@@ -277,9 +287,10 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                            f"these: " + "; ".join(diff))
         settings = saved
     else:
-        settings = settings or Settings()
-        prepare_new(run_dir, settings, force=force)
+        settings = prepare_new(run_dir, settings or Settings(), force=force)
     log = RunLog(run_dir / LOG)
+    for line in creature_warnings(settings):
+        log(line)
     generations = settings.run.generations
     ga = make_ga(settings)
     history = np.zeros((0, 6))
@@ -349,6 +360,22 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
             "best": ga.best_fitness, "best_generation": ga.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
             "convergence": convergence, "warning": warning}
+
+
+def creature_warnings(settings: Settings) -> list[str]:
+    """``warning:`` lines about the creature: not neutrally buoyant; servos too stiff for the
+    timestep (their fastest coupled mode beyond the explicit integrator's stability)."""
+    from aquaevo.creature.base import servo_stability
+    from aquaevo.task.world import build_world
+
+    out = []
+    line = settings.creature.density_warning(settings.water.density)
+    if line:
+        out.append(line)
+    line = servo_stability(build_world(settings.episode, brain=False).model)
+    if line:
+        out.append(line)
+    return out
 
 
 def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:

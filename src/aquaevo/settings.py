@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from aquaevo.brain.config import BrainConfig
-from aquaevo.creature.flatfish import FlatfishDesign
+from aquaevo.creature import Creature, FlatfishDesign, creature_from_dict, creature_to_dict
 from aquaevo.optim.ga import GASettings
 from aquaevo.sim import PhysicsSettings
 from aquaevo.task.world import EpisodeSettings, TaskSettings
@@ -43,7 +43,7 @@ class Settings:
 
     water: WaterConfig = field(default_factory=WaterConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-    creature: FlatfishDesign = field(default_factory=FlatfishDesign)
+    creature: Creature = field(default_factory=FlatfishDesign)
     brain: BrainConfig = field(default_factory=BrainConfig)
     task: TaskSettings = field(default_factory=TaskSettings)
     ga: GASettings = field(default_factory=GASettings)
@@ -115,8 +115,9 @@ def _build(cls, values: dict, where: str):
     return cls(**kwargs)
 
 
-def settings_from_dict(doc: dict) -> Settings:
-    """Settings from a parsed TOML document (missing keys take the paper's defaults)."""
+def settings_from_dict(doc: dict, *, base_dir: Path | None = None) -> Settings:
+    """Settings from a parsed TOML document (missing keys take the paper's defaults); a
+    creature's relative ``path`` is relative to ``base_dir`` (the config file's folder)."""
     doc = {k: v for k, v in doc.items() if k != "versions"}
     sections = {f.name: f for f in fields(Settings)}
     for name in doc:
@@ -124,7 +125,15 @@ def settings_from_dict(doc: dict) -> Settings:
             raise ValueError(f"unknown config section [{name}]; valid sections are: "
                              f"{', '.join(sections)}")
     hints = typing.get_type_hints(Settings)
-    return Settings(**{name: _build(hints[name], doc[name], name) for name in doc})
+    built = {}
+    for name in doc:
+        if name == "creature":
+            if not isinstance(doc[name], dict):
+                raise ValueError(f"[creature] must be a table of keys, got {doc[name]!r}")
+            built[name] = creature_from_dict(doc[name], _coerce, base_dir=base_dir)
+        else:
+            built[name] = _build(hints[name], doc[name], name)
+    return Settings(**built)
 
 
 def load_settings(path: str | Path, *, legacy: dict | None = None) -> Settings:
@@ -143,7 +152,7 @@ def load_settings(path: str | Path, *, legacy: dict | None = None) -> Settings:
         if isinstance(doc.get(section), dict) and key not in doc[section]:
             doc[section][key] = value
     try:
-        return settings_from_dict(doc)
+        return settings_from_dict(doc, base_dir=path.parent)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
 
@@ -159,8 +168,8 @@ def settings_to_dict(settings: Settings) -> dict:
     out = {}
     for f in fields(settings):
         section = getattr(settings, f.name)
-        out[f.name] = {k: _plain(v) for k, v in dataclasses.asdict(section).items()
-                       if v is not None}
+        out[f.name] = creature_to_dict(section) if f.name == "creature" else {
+            k: _plain(v) for k, v in dataclasses.asdict(section).items() if v is not None}
     return out
 
 

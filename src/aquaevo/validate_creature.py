@@ -35,9 +35,13 @@ SPEED_TOL = 0.20
 
 
 def refined(settings: EpisodeSettings, factor: int) -> EpisodeSettings:
-    """The same episode at 1/factor of the physics timestep (factor x the substeps)."""
-    return replace(settings, physics=replace(settings.physics,
-                                             substeps=factor * settings.physics.substeps))
+    """The same episode at 1/factor of the physics timestep (factor x the substeps, the
+    creature's own substeps too when it declares them)."""
+    creature = settings.creature
+    if getattr(creature, "substeps", None) is not None:
+        creature = replace(creature, substeps=factor * creature.substeps)
+    return replace(settings, creature=creature,
+                   physics=replace(settings.physics, substeps=factor * settings.physics.substeps))
 
 
 def relative_change(f: float, f_fine: float) -> float:

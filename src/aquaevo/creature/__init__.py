@@ -1,5 +1,80 @@
-"""Creatures: bodies, joints and motors, built procedurally into an ``MjSpec``."""
+"""Creatures, a part a user swaps: ``[creature] kind = "flatfish" | "eel" | "fish" | "mjcf"``.
 
+Each kind is one module and one frozen dataclass (its ``[creature]`` keys); every one declares
+what the world, the brain, the evaluation, the replay, the report and the analysis read (see
+``aquaevo.creature.base``). ``creature_from_dict`` builds one from a TOML table, refusing a key
+of another kind by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from pathlib import Path
+
+from aquaevo.creature.base import BodyPlan
+from aquaevo.creature.eel import EelDesign
+from aquaevo.creature.fish import FishDesign
 from aquaevo.creature.flatfish import FlatfishDesign, add_flatfish
+from aquaevo.creature.mjcf import MjcfCreature
 
-__all__ = ["FlatfishDesign", "add_flatfish"]
+Creature = FlatfishDesign | EelDesign | FishDesign | MjcfCreature
+KINDS: dict[str, type] = {c.kind: c for c in (FlatfishDesign, EelDesign, FishDesign, MjcfCreature)}
+BUILT_IN = ("flatfish", "eel", "fish")
+
+
+def _keys(cls) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+def creature_from_dict(values: dict, coerce, *, base_dir: Path | None = None) -> Creature:
+    """A creature from a ``[creature]`` table (``kind`` defaults to flatfish). ``coerce(value,
+    annotation, where)`` checks a value's type; a relative ``path`` is taken relative to
+    ``base_dir`` (the config file's folder)."""
+    values = dict(values)
+    kind = values.pop("kind", "flatfish")
+    if kind not in KINDS:
+        raise ValueError(f"creature.kind must be one of {', '.join(map(repr, KINDS))}, got "
+                         f"{kind!r}")
+    cls = KINDS[kind]
+    known = _keys(cls)
+    for key in values:
+        if key not in known:
+            owners = [k for k, c in KINDS.items() if key in _keys(c)]
+            if owners:
+                raise ValueError(f"creature.{key} is a key of kind {' / '.join(owners)}, not of "
+                                 f"kind {kind}; valid keys for {kind} are: kind, "
+                                 f"{', '.join(sorted(known))}")
+            raise ValueError(f"unknown config key creature.{key}; valid keys for kind {kind} "
+                             f"are: kind, {', '.join(sorted(known))}")
+    hints = typing.get_type_hints(cls)
+    kwargs = {k: coerce(v, hints[k], f"creature.{k}") for k, v in values.items()}
+    if "path" in kwargs and base_dir is not None and not Path(kwargs["path"]).is_absolute():
+        kwargs["path"] = str(base_dir / kwargs["path"])
+    return cls(**kwargs)
+
+
+def creature_to_dict(creature: Creature) -> dict:
+    out = {"kind": creature.kind}
+    for f in dataclasses.fields(creature):
+        v = getattr(creature, f.name)
+        if v is not None:
+            out[f.name] = [list(x) if isinstance(x, tuple) else x for x in v] \
+                if isinstance(v, tuple) else v
+    return out
+
+
+def creature_named(name: str) -> Creature:
+    """``--creature NAME``: a built-in's defaults, or a path ending in .xml (kind mjcf,
+    relative to the current directory)."""
+    if name in BUILT_IN:
+        return KINDS[name]()
+    if name.endswith(".xml"):
+        return MjcfCreature(path=name)
+    raise ValueError(f"--creature must be one of {', '.join(BUILT_IN)} or a path ending in .xml "
+                     f"(an MJCF creature), got {name!r}")
+
+
+__all__ = ["BUILT_IN", "KINDS", "BodyPlan", "Creature", "EelDesign", "FishDesign",
+           "FlatfishDesign", "MjcfCreature", "add_flatfish", "creature_from_dict",
+           "creature_named", "creature_to_dict"]

@@ -15,7 +15,8 @@ import numpy as np
 from aquaevo.evaluate import Recording
 from aquaevo.task.world import World
 
-_GEOM_TYPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere"}
+_GEOM_TYPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+               int(mujoco.mjtGeom.mjGEOM_MESH): "mesh"}
 
 
 def _round(a: np.ndarray, digits: int = 5) -> list:
@@ -33,9 +34,16 @@ def replay_data(recording: Recording, world: World, *, title: str = "") -> dict:
             kind = _GEOM_TYPES.get(int(model.geom_type[g]))
             if kind is None:
                 continue
-            geoms.append({"type": kind, "size": _round(model.geom_size[g]),
-                          "pos": _round(model.geom_pos[g]), "quat": _round(model.geom_quat[g]),
-                          "rgba": _round(model.geom_rgba[g], 3)})
+            geom = {"type": kind, "size": _round(model.geom_size[g]),
+                    "pos": _round(model.geom_pos[g]), "quat": _round(model.geom_quat[g]),
+                    "rgba": _round(model.geom_rgba[g], 3)}
+            if kind == "mesh":  # vertices in the geom's frame, triangles as vertex indices
+                m = model.geom_dataid[g]
+                va, vn = model.mesh_vertadr[m], model.mesh_vertnum[m]
+                fa, fn = model.mesh_faceadr[m], model.mesh_facenum[m]
+                geom["vertices"] = _round(model.mesh_vert[va:va + vn].ravel())
+                geom["faces"] = model.mesh_face[fa:fa + fn].ravel().astype(int).tolist()
+            geoms.append(geom)
         bodies.append({"name": name, "geoms": geoms})
     light = np.array(world.settings.task.light)
     dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)

@@ -9,14 +9,14 @@ motionless flatfish scores about 901 x 2 x 5.4 = 9,800.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
 from aquaevo.brain.config import PLUGIN_NAME as BRAIN_PLUGIN
 from aquaevo.brain.config import BrainConfig, GenomeLayout
-from aquaevo.creature.flatfish import FlatfishDesign, add_flatfish
+from aquaevo.creature import Creature, FlatfishDesign
 from aquaevo.sim import PhysicsSettings
 from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
@@ -57,9 +57,15 @@ class EpisodeSettings:
 
     water: WaterConfig = field(default_factory=WaterConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-    creature: FlatfishDesign = field(default_factory=FlatfishDesign)
+    creature: Creature = field(default_factory=FlatfishDesign)
     brain: BrainConfig = field(default_factory=BrainConfig)
     task: TaskSettings = field(default_factory=TaskSettings)
+
+    def __post_init__(self) -> None:
+        # a creature that declares its own substeps overrides physics.substeps
+        own = getattr(self.creature, "substeps", None)
+        if own is not None and own != self.physics.substeps:
+            object.__setattr__(self, "physics", replace(self.physics, substeps=own))
 
     @property
     def layout(self) -> GenomeLayout:
@@ -85,8 +91,8 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                ) -> mujoco.MjSpec:
     """The world as an ``MjSpec``; ``brain=False`` leaves the controls to the caller,
     ``water=False`` leaves the creature in vacuum (for benchmarks)."""
-    spec = mujoco.MjSpec()
-    spec.modelname = "aquaevo_flatfish"
+    spec = settings.creature.base_spec()
+    spec.modelname = f"aquaevo_{settings.creature.kind}"
     spec.option.gravity = [0.0, -GRAVITY, 0.0]
     settings.physics.apply(spec)
     # a diverged simulation must stay diverged (and be scored), not be silently reset
@@ -113,7 +119,7 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                             material="glow", group=2)
     spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
                              diffuse=[1, 0.95, 0.7])
-    add_flatfish(spec, settings.creature, settings.task.start)
+    settings.creature.build(spec, settings.task.start)
     _add_cameras(spec, settings)
     if water:
         add_water(spec, settings.water)
@@ -142,7 +148,7 @@ def _add_cameras(spec: mujoco.MjSpec, settings: EpisodeSettings) -> None:
     """``follow``: keeps the creature in view (tracks the head's subtree, fixed orientation);
     ``overview``: fixed, sees the start and the light from the side and above."""
     offset = np.array([0.0, 1.2, 3.2])  # beside (+z) and above the creature
-    spec.body("seg0").add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+    spec.body(settings.creature.root).add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
                                  pos=list(offset), xyaxes=_camera_axes(-offset), fovy=45)
     start, light = np.array(settings.task.start), np.array(settings.task.light)
     tail = start - np.array([settings.creature.length, 0.0, 0.0])

@@ -1,0 +1,259 @@
+"""What every creature declares, and the parts the built-in body plans share.
+
+A creature is a frozen dataclass (its settings, the ``[creature]`` table of a run's TOML, with a
+``kind`` key) that can add itself to an ``MjSpec`` and declares, for the world, the brain, the
+evaluation, the replay, the report and the analysis:
+
+- ``body_names``: its bodies, the root (the head, free) first;
+- ``actuator_names``: its velocity servos, in the brain's order (each on a hinge);
+- ``sensor_names``: its light sensors (sites), in the brain's order;
+- ``tip_site``: the site marking the tail tip (for the analysis), or None (then the rear-most
+  point of its geoms at rest);
+- ``substeps``: physics steps per control step it needs (None: the run's ``physics.substeps``).
+
+The body length is measured on the compiled model (``rest_length``), the same way for every kind.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+WATER_DENSITY = 998.2030  # kg/m^3: the water's default density (WaterConfig.density)
+MAX_SERVOS, MAX_EYES = 16, 8  # what the brain plugin supports
+
+
+def positive(owner: str, name: str, value, *, allow_zero: bool = False) -> float:
+    """``value`` as a float, or ValueError naming ``creature.<name>``."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or value < 0 or (value == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{owner}.{name} must be a finite number {bound}, got {value!r}")
+    return float(value)
+
+
+def check_substeps(value) -> None:
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                              or not 1 <= value <= 64):
+        raise ValueError(f"creature.substeps must be an integer in [1, 64] or unset (the run's "
+                         f"physics.substeps), got {value!r}")
+
+
+class BodyPlan:
+    """Mixin of the creature dataclasses (see the module docstring)."""
+
+    kind: ClassVar[str]
+    # every kind has these fields too: substeps, motor_time_constant, motor_torque
+
+    def base_spec(self) -> mujoco.MjSpec:
+        """The spec the world is built into (empty; an MJCF creature's own file)."""
+        return mujoco.MjSpec()
+
+    def build(self, spec: mujoco.MjSpec, start) -> None:  # pragma: no cover - abstract
+        """Add the creature to ``spec`` (from ``base_spec``), its root at ``start``."""
+        raise NotImplementedError
+
+    def density_warning(self, water_density: float = WATER_DENSITY) -> str | None:
+        """A ``warning:`` line when the creature is not neutrally buoyant (within 5 %)."""
+        return None
+
+    @property
+    def body_names(self) -> list[str]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def actuator_names(self) -> list[str]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def sensor_names(self) -> list[str]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def tip_site(self) -> str | None:
+        return "tip"
+
+    @property
+    def root(self) -> str:
+        return self.body_names[0]
+
+    @property
+    def n_actuators(self) -> int:
+        return len(self.actuator_names)
+
+
+def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:
+    """I_j = 1 / (M^-1)_jj (kg m^2) of each hinge at rest, every other degree of freedom free
+    (the creature floats in zero gravity)."""
+    probe = spec.copy()
+    probe.option.gravity = [0, 0, 0]
+    model = probe.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    inv = np.linalg.inv(full)
+    out = []
+    for name in joints:
+        dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+        out.append(float(1.0 / inv[dof, dof]))
+    return out
+
+
+def add_servos(spec: mujoco.MjSpec, joints: list[str], names: list[str], *,
+               time_constant: float, torque: float) -> None:
+    """Velocity servos on ``joints`` with the project's servo rule: kv_j = I_j / tau, so that
+    every servo answers with the same time constant tau (docs/creature.md), torque-limited."""
+    for joint, name, inertia in zip(joints, names, effective_inertias(spec, joints), strict=True):
+        act = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_velocity(kv=inertia / time_constant)
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-torque, torque]
+
+
+def add_hinge(body: mujoco.MjsBody, name: str, axis, pos, limit_deg: float,
+              degree: bool) -> None:
+    limit = limit_deg if degree else math.radians(limit_deg)
+    body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), pos=list(pos),
+                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[-limit, limit])
+
+
+def add_box(body: mujoco.MjsBody, name: str, size, density: float, rgba, pos=(0, 0, 0)) -> None:
+    """A box of full size ``size`` (m). contype 2 / conaffinity 0: the creature touches the
+    bottom (conaffinity 2) but not itself, which also keeps collision detection cheap."""
+    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[v / 2 for v in size],
+                  pos=list(pos), density=density, rgba=list(rgba), contype=2, conaffinity=0)
+
+
+def add_eyes(body: mujoco.MjsBody, positions, radius: float, density: float) -> None:
+    """Two sphere eyes (geoms) with the light sensors (sites ``eye_left``, ``eye_right``) at
+    their centres."""
+    for name, pos in zip(("eye_left", "eye_right"), positions, strict=True):
+        body.add_geom(name=f"{name}_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                      size=[radius, 0, 0], pos=list(pos), density=density,
+                      rgba=[0.1, 0.1, 0.1, 1], contype=2, conaffinity=0)
+        body.add_site(name=name, pos=list(pos), size=[0.01, 0, 0])
+
+
+def subtree_bodies(model: mujoco.MjModel, root: int) -> list[int]:
+    """The body ``root`` and every body below it."""
+    out = []
+    for b in range(model.nbody):
+        a = b
+        while a > 0 and a != root:
+            a = model.body_parentid[a]
+        if a == root:
+            out.append(b)
+    return out
+
+
+def geom_extent(model: mujoco.MjModel, data: mujoco.MjData, g: int, axis: np.ndarray
+                ) -> tuple[float, float]:
+    """(min, max) of geom g's points along the world direction ``axis`` (exact for boxes,
+    spheres and meshes)."""
+    c = float(data.geom_xpos[g] @ axis)
+    typ = model.geom_type[g]
+    if typ == mujoco.mjtGeom.mjGEOM_SPHERE:
+        r = float(model.geom_size[g, 0])
+        return c - r, c + r
+    local = data.geom_xmat[g].reshape(3, 3).T @ axis  # the axis in the geom's frame
+    if typ == mujoco.mjtGeom.mjGEOM_MESH:
+        m = model.geom_dataid[g]
+        adr, n = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        s = model.mesh_vert[adr:adr + n] @ local
+        return c + float(s.min()), c + float(s.max())
+    half = float(np.abs(local) @ model.geom_size[g])
+    return c - half, c + half
+
+
+def rest_geometry(model: mujoco.MjModel, root: int) -> dict:
+    """The creature at rest (qpos0): its length along the head's x axis (m, over every geom of
+    the subtree of ``root``), its rear-most point (body, position in that body's frame), its
+    front-most coordinate along that axis, the axis, and every joint anchor's coordinate."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    axis = data.xmat[root].reshape(3, 3)[:, 0].copy()
+    lo, hi, rear = math.inf, -math.inf, None
+    for b in subtree_bodies(model, root):
+        for g in range(model.body_geomadr[b], model.body_geomadr[b] + model.body_geomnum[b]):
+            a, z = geom_extent(model, data, g, axis)
+            hi = max(hi, z)
+            if a < lo:
+                lo = a
+                point = data.geom_xpos[g] + (a - float(data.geom_xpos[g] @ axis)) * axis
+                rear = (b, data.xmat[b].reshape(3, 3).T @ (point - data.xpos[b]))
+    return {"length": hi - lo, "rear_body": rear[0], "rear_point": rear[1], "front": hi,
+            "axis": axis, "anchors": data.xanchor @ axis}
+
+
+def add_chain(spec: mujoco.MjSpec, start, boxes, *, axis, ranges, density: float,
+              ballast: float, eye_radius: float, eye_forward: float, eye_up: float,
+              colour=(0.45, 0.5, 0.6)) -> None:
+    """A head-to-tail chain of boxes (bodies seg0.., full sizes (x, y, z) in ``boxes``), hinges
+    j1.. on each rear edge about ``axis`` with limits ``ranges`` (deg), eyes on the head's
+    flanks (z = +-half its width, ``eye_forward`` ahead of its centre, ``eye_up`` above it), a
+    ``tip`` site at the middle of the last box's rear face.
+
+    The head is two boxes, its dorsal and ventral halves, of densities (1 -+ ballast) x
+    ``density``: the head is exactly as dense as a uniform one, and its centre of mass sits
+    ballast x height / 4 below its centre of buoyancy, which gives the whole chain (its hinges
+    cannot roll) a righting moment in roll and pitch."""
+    parent = spec.worldbody
+    for i, (length, height, width) in enumerate(boxes):
+        shade = [c * (1 - 0.5 * i / len(boxes)) for c in colour] + [1]
+        if i == 0:
+            body = parent.add_body(name="seg0", pos=list(start))
+            body.add_freejoint(name="root")
+            add_box(body, "box0_dorsal", (length, height / 2, width), density * (1 - ballast),
+                    shade, pos=(0, height / 4, 0))
+            add_box(body, "box0_ventral", (length, height / 2, width), density * (1 + ballast),
+                    shade, pos=(0, -height / 4, 0))
+            add_eyes(body, [[eye_forward, eye_up, side * width / 2] for side in (-1, 1)],
+                     eye_radius, density)
+        else:
+            prev_length = boxes[i - 1][0]
+            body = parent.add_body(name=f"seg{i}", pos=[-(prev_length + length) / 2, 0, 0])
+            add_hinge(body, f"j{i}", axis, (length / 2, 0, 0), ranges[i - 1],
+                      spec.compiler.degree)
+            add_box(body, f"box{i}", (length, height, width), density, shade)
+        parent = body
+    parent.add_site(name="tip", pos=[-boxes[-1][0] / 2, 0, 0], size=[0.01, 0, 0])
+
+
+# |lambda dt| at which an explicit integrator loses stability on a real, negative eigenvalue
+EXPLICIT_BOUND = {int(mujoco.mjtIntegrator.mjINT_EULER): 2.0,
+                  int(mujoco.mjtIntegrator.mjINT_RK4): 2.785}
+
+
+def servo_mode_rate(model: mujoco.MjModel) -> float:
+    """1/s: the fastest coupled mode of the velocity servos at rest, the largest eigenvalue of
+    (M^-1)_JJ diag(kv) over the actuated joints J (every other degree of freedom free). Each
+    servo alone answers at kv_j (M^-1)_jj = 1 / tau; coupled through the chain the fastest
+    mode is faster (2.1 / tau for the flatfish, 2.7 / tau for the eel)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    inv = np.linalg.inv(full)
+    dofs = [model.jnt_dofadr[model.actuator_trnid[i, 0]] for i in range(model.nu)]
+    kv = model.actuator_gainprm[:model.nu, 0]
+    return float(np.linalg.eigvals(inv[np.ix_(dofs, dofs)] * kv[None, :]).real.max())
+
+
+def servo_stability(model: mujoco.MjModel) -> str | None:
+    """A ``warning:`` line when the servos' fastest mode is beyond the stability of the model's
+    explicit integrator at its timestep (RK4: rate x dt > 2.785; Euler: > 2), else None.
+    Implicit integrators treat the servos' damping implicitly: no bound."""
+    bound = EXPLICIT_BOUND.get(int(model.opt.integrator))
+    if bound is None or model.nu == 0:
+        return None
+    x = servo_mode_rate(model) * model.opt.timestep
+    if x <= bound:
+        return None
+    return (f"warning: the servos' fastest coupled mode is {x / model.opt.timestep:.0f} /s, "
+            f"x dt = {x:.2f} beyond the integrator's stability ({bound}): the simulation will "
+            "be unstable; raise creature.motor_time_constant or creature.substeps")

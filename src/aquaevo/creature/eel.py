@@ -1,0 +1,80 @@
+"""``eel``: an anguilliform swimmer. A long, slender chain of boxes whose hinges turn about the
+body's vertical axis (the world's y at rest), so the whole body undulates sideways, like an eel or
+a lamprey; two eyes on the flanks of the head. Every dimension is justified in docs/swimmers.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+
+from aquaevo.creature.base import (MAX_SERVOS, WATER_DENSITY, BodyPlan, add_chain, add_servos,
+                                   check_substeps, positive)
+
+
+@dataclass(frozen=True)
+class EelDesign(BodyPlan):
+    kind: ClassVar[str] = "eel"
+    segments: int = 6  # boxes, head first (segments - 1 hinges)
+    body_length: float = 1.0  # m, head to tail tip, split equally among the segments
+    height: float = 0.08  # m, dorsoventral (y), the same along the body (median fins included)
+    width: float = 0.03  # m, lateral (z) thickness of the head
+    tail_width: float = 0.015  # m, of the last segment; linear in between
+    joint_range: float = 40.0  # deg, each hinge's limit either way
+    eye_radius: float = 0.02  # m
+    ballast: float = 0.5  # the head's ventral half is (1 + b) x density, its dorsal (1 - b) x
+    density: float = WATER_DENSITY  # kg/m^3, mean density of every segment
+    # s (the servo rule: kv = I / tau); longer than the flatfish's 8 ms because a longer chain's
+    # fastest coupled servo mode is faster (2.7 / tau against 2.1 / tau, docs/swimmers.md)
+    motor_time_constant: float = 0.011
+    motor_torque: float = 20.0  # N m
+    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+
+    def __post_init__(self) -> None:
+        n = self.segments
+        if isinstance(n, bool) or not isinstance(n, int) or not 6 <= n <= MAX_SERVOS + 1:
+            raise ValueError(f"creature.segments must be an integer in [6, {MAX_SERVOS + 1}] "
+                             f"for an eel, got {n!r}")
+        for name in ("body_length", "height", "width", "tail_width", "joint_range",
+                     "eye_radius", "density", "motor_time_constant", "motor_torque"):
+            object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
+        if self.joint_range > 90:
+            raise ValueError(f"creature.joint_range must be in (0, 90] degrees, got "
+                             f"{self.joint_range!r}")
+        b = self.ballast
+        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
+            raise ValueError(f"creature.ballast must be a number in [0, 1), got {b!r}")
+        check_substeps(self.substeps)
+
+    @property
+    def boxes(self) -> list[tuple[float, float, float]]:
+        n, seg = self.segments, self.body_length / self.segments
+        return [(seg, self.height, self.width + (self.tail_width - self.width) * i / (n - 1))
+                for i in range(n)]
+
+    @property
+    def length(self) -> float:
+        return self.body_length
+
+    @property
+    def body_names(self) -> list[str]:
+        return [f"seg{i}" for i in range(self.segments)]
+
+    @property
+    def actuator_names(self) -> list[str]:
+        return [f"m{i}" for i in range(1, self.segments)]
+
+    @property
+    def sensor_names(self) -> list[str]:
+        return ["eye_left", "eye_right"]
+
+    def build(self, spec: mujoco.MjSpec, start) -> None:
+        seg = self.body_length / self.segments
+        add_chain(spec, start, self.boxes, axis=(0, 1, 0),
+                  ranges=[self.joint_range] * (self.segments - 1), density=self.density,
+                  ballast=self.ballast, eye_radius=self.eye_radius, eye_forward=0.3 * seg,
+                  eye_up=self.height / 4, colour=(0.45, 0.45, 0.3))
+        add_servos(spec, [f"j{i}" for i in range(1, self.segments)], self.actuator_names,
+                   time_constant=self.motor_time_constant, torque=self.motor_torque)

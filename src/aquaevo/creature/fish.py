@@ -1,0 +1,82 @@
+"""``fish``: a carangiform swimmer. A stiff fore-body (head and trunk, one rigid body), then a
+narrowing rear body and peduncle and a tall, thin caudal fin plate, joined by hinges about the
+body's vertical axis (the world's y at rest): only the rear third bends, like a mackerel or a
+jack; two eyes on the flanks of the head. Every dimension is justified in docs/swimmers.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+
+from aquaevo.creature.base import (MAX_SERVOS, WATER_DENSITY, BodyPlan, add_chain, add_servos,
+                                   check_substeps, positive)
+
+
+@dataclass(frozen=True)
+class FishDesign(BodyPlan):
+    kind: ClassVar[str] = "fish"
+    # (length along x, height along y, width along z) of each box, m: fore-body, rear body,
+    # peduncle, caudal fin
+    segments: tuple[tuple[float, float, float], ...] = (
+        (0.45, 0.12, 0.06),
+        (0.20, 0.08, 0.04),
+        (0.12, 0.04, 0.025),
+        (0.12, 0.30, 0.015),
+    )
+    joint_range: tuple[float, ...] = (25.0, 35.0, 45.0)  # deg, each hinge's limit, front first
+    eye_radius: float = 0.02  # m
+    ballast: float = 0.5  # the fore-body's ventral half is (1 + b) x density, its dorsal (1 - b) x
+    density: float = WATER_DENSITY  # kg/m^3, mean density of every part
+    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
+    motor_torque: float = 20.0  # N m
+    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+
+    def __post_init__(self) -> None:
+        if not 3 <= len(self.segments) <= MAX_SERVOS + 1:
+            raise ValueError(f"creature.segments must list 3 to {MAX_SERVOS + 1} boxes for a "
+                             f"fish, got {len(self.segments)}")
+        for i, seg in enumerate(self.segments):
+            if len(seg) != 3 or not all(isinstance(v, int | float) and v > 0 for v in seg):
+                raise ValueError(f"creature.segments[{i}] must be three positive lengths (m), got "
+                                 f"{seg!r}")
+        object.__setattr__(self, "segments", tuple(tuple(float(v) for v in s)
+                                                   for s in self.segments))
+        ranges = tuple(self.joint_range)
+        if len(ranges) != len(self.segments) - 1 or not all(
+                isinstance(v, int | float) and 0 < v <= 90 for v in ranges):
+            raise ValueError(f"creature.joint_range must list {len(self.segments) - 1} limits in "
+                             f"(0, 90] degrees (one per hinge), got {self.joint_range!r}")
+        object.__setattr__(self, "joint_range", tuple(float(v) for v in ranges))
+        for name in ("eye_radius", "density", "motor_time_constant", "motor_torque"):
+            object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
+        b = self.ballast
+        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
+            raise ValueError(f"creature.ballast must be a number in [0, 1), got {b!r}")
+        check_substeps(self.substeps)
+
+    @property
+    def length(self) -> float:
+        return sum(s[0] for s in self.segments)
+
+    @property
+    def body_names(self) -> list[str]:
+        return [f"seg{i}" for i in range(len(self.segments))]
+
+    @property
+    def actuator_names(self) -> list[str]:
+        return [f"m{i}" for i in range(1, len(self.segments))]
+
+    @property
+    def sensor_names(self) -> list[str]:
+        return ["eye_left", "eye_right"]
+
+    def build(self, spec: mujoco.MjSpec, start) -> None:
+        head = self.segments[0]
+        add_chain(spec, start, self.segments, axis=(0, 1, 0), ranges=self.joint_range,
+                  density=self.density, ballast=self.ballast, eye_radius=self.eye_radius,
+                  eye_forward=0.35 * head[0], eye_up=head[1] / 6, colour=(0.4, 0.55, 0.7))
+        add_servos(spec, [f"j{i}" for i in range(1, len(self.segments))], self.actuator_names,
+                   time_constant=self.motor_time_constant, torque=self.motor_torque)

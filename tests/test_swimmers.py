@@ -1,0 +1,228 @@
+"""Creatures as a part a user swaps: the built-in body plans (flatfish, eel, fish), their settings,
+and what every part of the pipeline reads from them."""
+
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from aquaevo.brain.reference import network_inputs_reference
+from aquaevo.creature import (EelDesign, FishDesign, FlatfishDesign, creature_from_dict,
+                              creature_named)
+from aquaevo.creature.base import rest_geometry, servo_mode_rate, servo_stability
+from aquaevo.creature.mjcf import geom_volume
+from aquaevo.evaluate import Evaluator, evaluate_serial, record
+from aquaevo.run import evolve, saved_settings
+from aquaevo.settings import Settings, _coerce, load_settings, replace_settings
+from aquaevo.sim import PhysicsSettings
+from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.validate_creature import random_genomes, refined
+
+BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign()]
+IDS = [c.kind for c in BUILT_IN]
+
+
+def _head_roll(data, body=1):
+    """Angle (deg) between the head's y axis and the world's up."""
+    return math.degrees(math.acos(np.clip(data.xmat[body].reshape(3, 3)[1, 1], -1, 1)))
+
+
+@pytest.mark.parametrize("creature", BUILT_IN, ids=IDS)
+def test_every_built_in_is_neutral_and_stays_put(creature):
+    world = build_world(EpisodeSettings(creature=creature), brain=False)
+    model, data = world.model, mujoco.MjData(world.model)
+    volume = sum(geom_volume(model, g) for g in range(model.ngeom) if model.geom_bodyid[g] > 0)
+    assert model.body_mass.sum() == pytest.approx(998.203 * volume, rel=1e-12)
+    start = data.qpos.copy()
+    mujoco.mj_step(model, data, nstep=round(3 / model.opt.timestep))
+    # a body whose centre of mass is below its centre of buoyancy settles; it does not drift
+    assert np.linalg.norm(data.qpos[:3] - start[:3]) < 1e-3
+    assert np.abs(data.qvel).max() < 1e-3
+
+
+@pytest.mark.parametrize("creature", BUILT_IN, ids=IDS)
+def test_every_built_in_declares_what_the_pipeline_reads(creature):
+    world = build_world(EpisodeSettings(creature=creature))
+    model = world.model
+    assert model.nu == creature.n_actuators == len(creature.actuator_names)
+    assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+            for i in range(model.nu)] == creature.actuator_names
+    head = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, creature.root)
+    assert model.body_parentid[head] == 0 and model.jnt_type[model.body_jntadr[head]] == 0
+    assert len(world.sensor_sites) == 2
+    assert all(model.site_bodyid[s] == head for s in world.sensor_sites)  # eyes on the head
+    for name in creature.body_names:
+        assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+    rest = rest_geometry(model, head)
+    assert rest["length"] == pytest.approx(creature.length, rel=1e-9)
+    tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tip")
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    axis = data.xmat[head].reshape(3, 3)[:, 0]
+    assert data.site_xpos[tip] @ axis == pytest.approx(rest["front"] - rest["length"], abs=1e-9)
+    # the genome matches the declared servos and eyes
+    n = creature.n_actuators
+    assert world.layout.n_in == 7 * n + 4 * 2 and world.layout.n_out == 2 * n
+
+
+def test_eel_and_fish_undulate_sideways_the_flatfish_up_and_down():
+    for creature, axis in ((FlatfishDesign(), [0, 0, 1]), (EelDesign(), [0, 1, 0]),
+                           (FishDesign(), [0, 1, 0])):
+        model = build_world(EpisodeSettings(creature=creature)).model
+        hinges = [j for j in range(model.njnt) if model.jnt_type[j] == 3]
+        assert len(hinges) == creature.n_actuators
+        for j in hinges:
+            np.testing.assert_array_equal(model.jnt_axis[j], axis)
+    eel = EelDesign()
+    assert eel.segments >= 6
+    fish = FishDesign()
+    # a stiff fore-body (the longest part, the head itself), 3 joints behind it, and a caudal
+    # fin plate, the tallest and the thinnest part
+    heights = [s[1] for s in fish.segments]
+    widths = [s[2] for s in fish.segments]
+    assert fish.segments[0][0] >= 0.4 * fish.length and len(fish.segments) == 4
+    assert heights[-1] == max(heights) and widths[-1] == min(widths)
+
+
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+def test_eel_and_fish_right_themselves_in_roll(creature):
+    world = build_world(EpisodeSettings(creature=creature), brain=False)
+    model, data = world.model, mujoco.MjData(world.model)
+    half = math.radians(30) / 2
+    data.qpos[3:7] = [math.cos(half), math.sin(half), 0, 0]  # rolled 30 deg about the head's x
+    mujoco.mj_forward(model, data)
+    assert _head_roll(data) == pytest.approx(30, abs=1e-6)
+    mujoco.mj_step(model, data, nstep=round(6 / model.opt.timestep))
+    assert _head_roll(data) < 10  # its ballast brings it back up (the water damps the swing)
+    # without ballast a neutral body has no righting moment: it stays rolled
+    world = build_world(EpisodeSettings(creature=replace(creature, ballast=0.0)), brain=False)
+    model, data = world.model, mujoco.MjData(world.model)
+    data.qpos[3:7] = [math.cos(half), math.sin(half), 0, 0]
+    mujoco.mj_step(model, data, nstep=round(6 / model.opt.timestep))
+    assert _head_roll(data) == pytest.approx(30, abs=0.5)
+
+
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
+    """The brain's inputs (its NumPy twin, held to the plugin by test_brain) see the light
+    from the new heads."""
+    settings = EpisodeSettings(creature=creature, task=TaskSettings(light=(2.0, 6.0, -1.5)))
+    world = build_world(settings)
+    model, data = world.model, mujoco.MjData(world.model)
+    genome = random_genomes(settings, 1, seed=3)[0]
+    data.userdata[:] = genome
+    mujoco.mj_step(model, data, nstep=30)
+    mujoco.mj_forward(model, data)
+    phi = world.layout.unpack(genome)["phi"]
+    x = network_inputs_reference(model, data, phi, list(world.sensor_sites),
+                                 np.array(settings.task.light), settings.brain)
+    # the light is ahead, above and to the left (-z is the head's left): both eyes agree
+    n = creature.n_actuators
+    sin_alpha, sin_beta = x[7 * n::4], x[7 * n + 2::4]
+    assert len(sin_alpha) == 2
+    assert np.all(np.abs(x) <= 1 + 1e-9)
+    assert np.all(sin_beta > 0)
+    # at t = 0 the creature is straight: the left eye sees the light more to the left
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    x0 = network_inputs_reference(model, data, phi, list(world.sensor_sites),
+                                  np.array(settings.task.light), settings.brain)
+    alpha = np.arctan2(x0[7 * n::4], x0[7 * n + 1::4])
+    assert np.all(alpha < 0)
+
+
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+def test_batch_equals_serial_for_the_new_creatures(creature):
+    settings = EpisodeSettings(creature=creature, task=TaskSettings(steps=90))
+    genomes = random_genomes(settings, 3, seed=1)
+    world = build_world(settings)
+    batch = Evaluator(world=world, threads=2).evaluate(genomes, reuse=False).fitness
+    serial = [evaluate_serial(g, world) for g in genomes]
+    assert batch.tolist() == serial
+    assert record(genomes[0], world=world).fitness == serial[0]
+
+
+def test_the_creatures_own_substeps_win_and_refine():
+    settings = EpisodeSettings(creature=EelDesign(substeps=4))
+    assert settings.physics.substeps == 4
+    assert build_world(settings).model.opt.timestep == pytest.approx(1 / 240)
+    fine = refined(settings, 2)
+    assert fine.physics.substeps == 8 and fine.creature.substeps == 8
+    assert Settings(creature=EelDesign(substeps=3)).episode.physics.substeps == 3
+    assert EpisodeSettings(creature=EelDesign()).physics.substeps == 2  # unset: the run's
+    with pytest.raises(ValueError, match="creature.substeps must be an integer"):
+        EelDesign(substeps=0)
+
+
+def test_servo_stability_is_measured_and_warned():
+    """The servos' fastest coupled mode sets the explicit timestep: 8 ms servos on an
+    8-segment eel at 1/120 s are beyond RK4's stability (and drift off numerically), the
+    defaults are not."""
+    for creature in BUILT_IN:
+        assert servo_stability(build_world(EpisodeSettings(creature=creature)).model) is None
+    stiff = EelDesign(segments=8, motor_time_constant=0.008)
+    model = build_world(EpisodeSettings(creature=stiff)).model
+    assert servo_mode_rate(model) * model.opt.timestep > 2.785
+    assert "raise creature.motor_time_constant" in servo_stability(model)
+    fine = build_world(EpisodeSettings(creature=stiff, physics=PhysicsSettings(substeps=4))).model
+    assert servo_stability(fine) is None
+    implicit = build_world(EpisodeSettings(creature=stiff, physics=PhysicsSettings(
+        integrator="implicitfast"))).model
+    assert servo_stability(implicit) is None
+
+
+def test_creature_kinds_from_toml(tmp_path):
+    assert isinstance(creature_from_dict({}, _coerce), FlatfishDesign)  # no kind: flatfish
+    eel = creature_from_dict({"kind": "eel", "segments": 7}, _coerce)
+    assert isinstance(eel, EelDesign) and eel.segments == 7
+    with pytest.raises(ValueError, match=r"creature.eye_spacing is a key of kind flatfish, not "
+                                         r"of kind eel; valid keys for eel are: kind, ballast"):
+        creature_from_dict({"kind": "eel", "eye_spacing": 0.1}, _coerce)
+    with pytest.raises(ValueError, match="creature.kind must be one of 'flatfish', 'eel', "
+                                         "'fish', 'mjcf', got 'shark'"):
+        creature_from_dict({"kind": "shark"}, _coerce)
+    with pytest.raises(ValueError, match="unknown config key creature.fins; valid keys for "
+                                         "kind fish"):
+        creature_from_dict({"kind": "fish", "fins": 2}, _coerce)
+    with pytest.raises(ValueError, match="creature.segments must be an integer in"):
+        creature_from_dict({"kind": "eel", "segments": 4}, _coerce)
+    with pytest.raises(ValueError, match="creature.joint_range must list 3 limits"):
+        creature_from_dict({"kind": "fish", "joint_range": [30, 30]}, _coerce)
+    path = tmp_path / "fish.toml"
+    path.write_text('[creature]\nkind = "fish"\nballast = 0.4\n')
+    settings = load_settings(path)
+    assert settings.creature == FishDesign(ballast=0.4)
+    assert creature_named("eel") == EelDesign()
+    with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish or a "
+                                         "path ending in .xml"):
+        creature_named("shark")
+
+
+@pytest.mark.parametrize("kind", ["eel", "fish"])
+def test_a_short_evolution_of_each_new_creature_runs_and_resumes(kind, tmp_path):
+    base = replace_settings(Settings(creature=creature_named(kind)),
+                            ga={"population": 8, "elite": 2, "parents": 2, "random": 2},
+                            task={"steps": 60}, run={"generations": 3})
+    whole = evolve(base, tmp_path / "whole", threads=2, progress=False)
+    assert whole["convergence"]["passed"]
+    assert saved_settings(tmp_path / "whole") == base
+    assert f'kind = "{kind}"' in (tmp_path / "whole" / "config.toml").read_text()
+    part = replace_settings(base, run={"generations": 2})
+    evolve(part, tmp_path / "part", threads=1, progress=False)
+    cfg = tmp_path / "part" / "config.toml"
+    cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 3"))
+    evolve(None, tmp_path / "part", resume=True, threads=2, progress=False)
+    def rows(run):  # elapsed_s aside
+        return [line.rsplit(",", 1)[0] for line in
+                (tmp_path / run / "history.csv").read_text().splitlines()]
+
+    assert rows("part") == rows("whole")
+
+
+def test_an_old_config_without_kind_reads_as_the_flatfish(tmp_path):
+    path = tmp_path / "config.toml"
+    path.write_text("[creature]\njoint_range = 50.0\n[physics]\nsubsteps = 2\n")
+    settings = load_settings(path)
+    assert settings.creature == FlatfishDesign(joint_range=50.0)
