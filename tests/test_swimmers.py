@@ -151,18 +151,19 @@ def test_the_creatures_own_substeps_win_and_refine():
     fine = refined(settings, 2)
     assert fine.physics.substeps == 8 and fine.creature.substeps == 8
     assert Settings(creature=EelDesign(substeps=3)).episode.physics.substeps == 3
-    assert EpisodeSettings(creature=EelDesign()).physics.substeps == 2  # unset: the run's
+    assert EpisodeSettings(creature=EelDesign()).physics.substeps == 3  # the eel's default
+    assert EpisodeSettings(creature=FishDesign()).physics.substeps == 2  # unset: the run's
     with pytest.raises(ValueError, match="creature.substeps must be an integer"):
         EelDesign(substeps=0)
 
 
 def test_servo_stability_is_measured_and_warned():
-    """The servos' fastest coupled mode sets the explicit timestep: 8 ms servos on an
-    8-segment eel at 1/120 s are beyond RK4's stability (and drift off numerically), the
-    defaults are not."""
+    """The servos' fastest coupled mode sets the explicit timestep: 8 ms servos on an eel at
+    1/120 s are beyond RK4's stability (the eel therefore declares 1/180 s); the defaults are
+    not."""
     for creature in BUILT_IN:
         assert servo_stability(build_world(EpisodeSettings(creature=creature)).model) is None
-    stiff = EelDesign(segments=8, motor_time_constant=0.008)
+    stiff = EelDesign(segments=8, substeps=None)
     model = build_world(EpisodeSettings(creature=stiff)).model
     assert servo_mode_rate(model) * model.opt.timestep > 2.785
     assert "raise creature.motor_time_constant" in servo_stability(model)

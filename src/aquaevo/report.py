@@ -129,6 +129,8 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
     config_text = (run_dir / CONFIG).read_text()
     elapsed = float(history[-1, 5]) if len(history) else 0.0
     summary = [
+        ("creature", f"{total.creature.kind}: {total.creature.n_actuators} servos, "
+                     f"{len(total.creature.sensor_names)} eyes, {total.creature.length:.2f} m"),
         ("generations done", f"{generations}"),
         ("elapsed", f"{elapsed:.1f} s"),
         ("elite fitness", f"{elite_info['fitness']:.2f} (generation {elite_info['generation']})"),

@@ -19,30 +19,34 @@ class EelDesign(BodyPlan):
     kind: ClassVar[str] = "eel"
     segments: int = 6  # boxes, head first (segments - 1 hinges)
     body_length: float = 1.0  # m, head to tail tip, split equally among the segments
-    height: float = 0.08  # m, dorsoventral (y), the same along the body (median fins included)
+    height: float = 0.08  # m, dorsoventral (y) of the head, median fins included
+    tail_height: float = 0.08  # m, of the last segment; linear in between
     width: float = 0.03  # m, lateral (z) thickness of the head
     tail_width: float = 0.015  # m, of the last segment; linear in between
-    joint_range: float = 40.0  # deg, each hinge's limit either way
+    joint_range: float = 40.0  # deg, the rear-most hinge's limit either way
+    front_joint_range: float = 40.0  # deg, the front-most hinge's; linear in between
     eye_radius: float = 0.02  # m
     ballast: float = 0.5  # the head's ventral half is (1 + b) x density, its dorsal (1 - b) x
     density: float = WATER_DENSITY  # kg/m^3, mean density of every segment
-    # s (the servo rule: kv = I / tau); longer than the flatfish's 8 ms because a longer chain's
-    # fastest coupled servo mode is faster (2.7 / tau against 2.1 / tau, docs/swimmers.md)
-    motor_time_constant: float = 0.011
+    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
     motor_torque: float = 20.0  # N m
-    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+    # physics steps per control step (None: physics.substeps). 3 (1/180 s): the chain's fastest
+    # coupled servo mode, 2.67 / tau, is beyond RK4's stability at 1/120 s (docs/swimmers.md)
+    substeps: int | None = 3
 
     def __post_init__(self) -> None:
         n = self.segments
         if isinstance(n, bool) or not isinstance(n, int) or not 6 <= n <= MAX_SERVOS + 1:
             raise ValueError(f"creature.segments must be an integer in [6, {MAX_SERVOS + 1}] "
                              f"for an eel, got {n!r}")
-        for name in ("body_length", "height", "width", "tail_width", "joint_range",
+        for name in ("body_length", "height", "tail_height", "width", "tail_width", "joint_range",
+                     "front_joint_range",
                      "eye_radius", "density", "motor_time_constant", "motor_torque"):
             object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
-        if self.joint_range > 90:
-            raise ValueError(f"creature.joint_range must be in (0, 90] degrees, got "
-                             f"{self.joint_range!r}")
+        for name in ("joint_range", "front_joint_range"):
+            if getattr(self, name) > 90:
+                raise ValueError(f"creature.{name} must be in (0, 90] degrees, got "
+                                 f"{getattr(self, name)!r}")
         b = self.ballast
         if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
             raise ValueError(f"creature.ballast must be a number in [0, 1), got {b!r}")
@@ -51,7 +55,14 @@ class EelDesign(BodyPlan):
     @property
     def boxes(self) -> list[tuple[float, float, float]]:
         n, seg = self.segments, self.body_length / self.segments
-        return [(seg, self.height, self.width + (self.tail_width - self.width) * i / (n - 1))
+        return [(seg, self.height + (self.tail_height - self.height) * i / (n - 1),
+                 self.width + (self.tail_width - self.width) * i / (n - 1)) for i in range(n)]
+
+    @property
+    def ranges(self) -> list[float]:
+        """deg: each hinge's limit, front first."""
+        n = self.segments - 1
+        return [self.front_joint_range + (self.joint_range - self.front_joint_range) * i / (n - 1)
                 for i in range(n)]
 
     @property
@@ -73,7 +84,7 @@ class EelDesign(BodyPlan):
     def build(self, spec: mujoco.MjSpec, start) -> None:
         seg = self.body_length / self.segments
         add_chain(spec, start, self.boxes, axis=(0, 1, 0),
-                  ranges=[self.joint_range] * (self.segments - 1), density=self.density,
+                  ranges=self.ranges, density=self.density,
                   ballast=self.ballast, eye_radius=self.eye_radius, eye_forward=0.3 * seg,
                   eye_up=self.height / 4, colour=(0.45, 0.45, 0.3))
         add_servos(spec, [f"j{i}" for i in range(1, self.segments)], self.actuator_names,

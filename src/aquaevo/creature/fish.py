@@ -21,12 +21,12 @@ class FishDesign(BodyPlan):
     # (length along x, height along y, width along z) of each box, m: fore-body, rear body,
     # peduncle, caudal fin
     segments: tuple[tuple[float, float, float], ...] = (
-        (0.45, 0.12, 0.06),
+        (0.35, 0.12, 0.06),
         (0.20, 0.08, 0.04),
-        (0.12, 0.04, 0.025),
-        (0.12, 0.30, 0.015),
+        (0.15, 0.04, 0.025),
+        (0.15, 0.30, 0.01),
     )
-    joint_range: tuple[float, ...] = (25.0, 35.0, 45.0)  # deg, each hinge's limit, front first
+    joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit, front first
     eye_radius: float = 0.02  # m
     ballast: float = 0.5  # the fore-body's ventral half is (1 + b) x density, its dorsal (1 - b) x
     density: float = WATER_DENSITY  # kg/m^3, mean density of every part
