@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from aquaevo.brain.reference import network_inputs_reference
-from aquaevo.creature import (EelDesign, FishDesign, FlatfishDesign, creature_from_dict,
-                              creature_named)
+from aquaevo.creature import (
+    EelDesign,
+    FishDesign,
+    FlatfishDesign,
+    creature_from_dict,
+    creature_named,
+)
 from aquaevo.creature.base import rest_geometry, servo_mode_rate, servo_stability
 from aquaevo.creature.mjcf import geom_volume
 from aquaevo.evaluate import Evaluator, evaluate_serial, record

@@ -52,10 +52,11 @@ def test_closed_form_speed_strouhal_slip_and_cost(flatfish_model):
     assert out["steady_window_s"] == [pytest.approx(2.0), pytest.approx(15.0)]
     assert out["body_lengths_per_s"] == pytest.approx(U / 0.97, rel=1e-9)
     assert out["beat_frequency_hz"] == pytest.approx(f, rel=1e-3)
-    # the excursion's principal direction takes the heave (in phase) with the sway
+    # the major axis of the beat takes the heave (in phase) with the sway; the estimator is
+    # exact to the leakage of a window of 16.9 beats
     peak_to_peak = 2 * math.hypot(A / 2, 0.01)
-    assert out["tail_amplitude_m"] == pytest.approx(peak_to_peak, rel=1e-3)
-    assert out["strouhal"] == pytest.approx(f * peak_to_peak / U, rel=3e-3)
+    assert out["tail_amplitude_m"] == pytest.approx(peak_to_peak, rel=2e-3)
+    assert out["strouhal"] == pytest.approx(f * peak_to_peak / U, rel=5e-3)
     # the body wave runs head to tail at V = 2 pi f / k
     assert out["slip_ratio"] == pytest.approx(U / (2 * np.pi * f / k), rel=5e-3)
     assert out["cost_of_transport"] == pytest.approx(P / (m * U), rel=1e-9)
@@ -103,3 +104,16 @@ def test_real_episodes_of_every_creature(creature):
         assert key in out
         assert out[key] is None or math.isfinite(out[key])
     assert out["body_lengths_per_s"] is not None and out["body_lengths_per_s"] >= 0
+
+
+def test_a_slow_swing_of_the_whole_body_is_not_the_tail_beat(flatfish_model):
+    """A tail that also swings 0.6 m at 0.1 Hz (a porpoising body) still beats at f."""
+    rec, light = synthetic(flatfish_model)
+    slow = 0.3 * np.sin(2 * np.pi * 0.11 * rec.time)
+    tip = rec.tip.copy()
+    tip[:, 2] += slow
+    from dataclasses import replace
+
+    out = swimming_measures(replace(rec, tip=tip), flatfish_model, light, "seg0", DT)
+    assert out["beat_frequency_hz"] == pytest.approx(1.3, rel=3e-3)  # the swing's leakage
+    assert out["tail_amplitude_m"] == pytest.approx(2 * math.hypot(0.125, 0.01), rel=2e-3)

@@ -53,8 +53,9 @@ LAG_MARGIN = 0.15  # rad: lags within this of 0 or pi give no direction
 FREQ_RANGE = (0.1, 5.0)  # Hz, searched on a 0.005 Hz grid, then refined to 0.0002 Hz
 
 
-def dominant_frequency(signals: np.ndarray, dt: float) -> tuple[float, np.ndarray]:
-    """The f in FREQ_RANGE maximising the summed power of signals (T, n) sampled every ``dt``
+def dominant_frequency(signals: np.ndarray, dt: float, band: tuple[float, float] = FREQ_RANGE
+                       ) -> tuple[float, np.ndarray]:
+    """The f in ``band`` (Hz) maximising the summed power of signals (T, n) sampled every ``dt``
     s, each less its mean (a 0.005 Hz grid, refined to 0.0002 Hz around its peak), and each
     signal's complex coefficient sum_t x(t) e^(-i 2 pi f t) there."""
     x = np.asarray(signals, dtype=float)
@@ -66,8 +67,8 @@ def dominant_frequency(signals: np.ndarray, dt: float) -> tuple[float, np.ndarra
         k = int(np.argmax(np.sum(np.abs(coef) ** 2, axis=1)))
         return grid[k], coef[k]
 
-    f0, _ = peak(np.arange(FREQ_RANGE[0], FREQ_RANGE[1] + 1e-9, 0.005))
-    lo, hi = max(FREQ_RANGE[0], f0 - 0.005), min(FREQ_RANGE[1], f0 + 0.005)
+    f0, _ = peak(np.arange(band[0], band[1] + 1e-9, 0.005))
+    lo, hi = max(band[0], f0 - 0.005), min(band[1], f0 + 0.005)
     frequency, c = peak(np.arange(lo, hi + 1e-12, 0.0002))
     return float(frequency), c
 

@@ -8,10 +8,14 @@ recorded episode (``aquaevo.evaluate.record``). Keys of ``aquaevo analyze --json
   shorter than 1 s):
 - ``body_lengths_per_s``: U / L, U the mean speed of the centre of mass along its mean direction
   e (its displacement over the window, over the window's duration);
-- ``beat_frequency_hz``: the dominant frequency (the estimator of ``wave.frequency_hz``) of the
-  tail tip's excursion, its position relative to the centre of mass across e;
-- ``strouhal``: St = f A / U, A (``tail_amplitude_m``) the excursion's peak-to-peak along its
-  principal direction (Taylor, Nudds & Thomas 2003: cruising animals swim at St 0.2-0.4);
+- ``beat_frequency_hz``: the dominant frequency (the estimator of ``wave.frequency_hz``, searched
+  over 0.5-5 Hz) of the tail tip's excursion, its position relative to the centre of mass across
+  e. The band starts at 0.5 Hz because an elite may also swing its whole body slowly (one
+  flatfish's tail swings 0.6 m at 0.1 Hz as it porpoises), which is not a beat;
+- ``strouhal``: St = f A / U, A (``tail_amplitude_m``) the peak-to-peak of the excursion's
+  component at f (twice its amplitude through a Hann window, along the major axis of the ellipse
+  it traces: the peak-to-peak of a sinusoidal beat; Taylor, Nudds & Thomas 2003: cruising animals swim at St
+  0.2-0.4);
 - ``slip_ratio``: U / V, V = 2 pi f ds / dphi the speed of the body wave, dphi/ds the slope of a
   least-squares line through the joints' phases (at f, over the window) against their rest
   position along the body, over the longest run of neighbouring joints that move (as ``wave``
@@ -24,6 +28,8 @@ recorded episode (``aquaevo.evaluate.record``). Keys of ``aquaevo analyze --json
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -32,6 +38,7 @@ from aquaevo.creature.base import rest_geometry
 from aquaevo.evaluate import Recording
 
 STEADY_START_S = 2.0  # s: the start-up transient left out
+BEAT_BAND = (0.5, 5.0)  # Hz: searched for the tail beat (fewer than ~6 beats a window is none)
 MIN_WINDOW_S = 1.0  # s: a shorter steady window gives no measure
 
 
@@ -95,11 +102,15 @@ def swimming_measures(rec: Recording, model: mujoco.MjModel, light, root: str,
     e = moved / distance
     rel = rec.tip[i0:i1 + 1] - rec.com[i0:i1 + 1]
     across = rel - np.outer(rel @ e, e)
-    frequency, _ = dominant_frequency(across, control_dt)
-    centred = across - across.mean(axis=0)
-    principal = np.linalg.svd(centred, full_matrices=False)[2][0]
-    proj = centred @ principal
-    amplitude = float(proj.max() - proj.min())
+    frequency, _ = dominant_frequency(across, control_dt, BEAT_BAND)
+    # the component at f, through a Hann window (a slow swing of the whole body would leak into
+    # a plain sum): it traces an ellipse of conjugate semi-diameters u, v; A = its major axis
+    window = np.hanning(len(across))
+    x = (across - across.mean(axis=0)) * window[:, None]
+    phase = np.exp(-2j * np.pi * frequency * control_dt * np.arange(len(x)))
+    c = phase @ x
+    u, v = 2 * c.real / window.sum(), 2 * c.imag / window.sum()
+    amplitude = 2 * math.sqrt(max(np.linalg.eigvalsh(np.outer(u, u) + np.outer(v, v))))
     out["beat_frequency_hz"] = frequency
     out["strouhal"] = frequency * amplitude / speed
     out["tail_amplitude_m"] = amplitude

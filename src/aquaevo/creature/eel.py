@@ -10,8 +10,15 @@ from typing import ClassVar
 
 import mujoco
 
-from aquaevo.creature.base import (MAX_SERVOS, WATER_DENSITY, BodyPlan, add_chain, add_servos,
-                                   check_substeps, positive)
+from aquaevo.creature.base import (
+    MAX_SERVOS,
+    WATER_DENSITY,
+    BodyPlan,
+    add_chain,
+    add_servos,
+    check_substeps,
+    positive,
+)
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,16 @@ from typing import ClassVar
 
 import mujoco
 
-from aquaevo.creature.base import (WATER_DENSITY, BodyPlan, add_box, add_eyes, add_hinge,
-                                   add_servos, check_substeps, positive)
+from aquaevo.creature.base import (
+    WATER_DENSITY,
+    BodyPlan,
+    add_box,
+    add_eyes,
+    add_hinge,
+    add_servos,
+    check_substeps,
+    positive,
+)
 
 
 @dataclass(frozen=True)

@@ -29,9 +29,16 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from aquaevo.creature.base import (MAX_EYES, MAX_SERVOS, WATER_DENSITY, BodyPlan,
-                                   check_substeps, effective_inertias, positive,
-                                   rest_geometry)
+from aquaevo.creature.base import (
+    MAX_EYES,
+    MAX_SERVOS,
+    WATER_DENSITY,
+    BodyPlan,
+    check_substeps,
+    effective_inertias,
+    positive,
+    rest_geometry,
+)
 
 MESH_FOLDER = "creature"  # beside a run's creature.xml
 ALLOWED_GEOMS = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",

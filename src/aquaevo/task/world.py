@@ -148,8 +148,9 @@ def _add_cameras(spec: mujoco.MjSpec, settings: EpisodeSettings) -> None:
     """``follow``: keeps the creature in view (tracks the head's subtree, fixed orientation);
     ``overview``: fixed, sees the start and the light from the side and above."""
     offset = np.array([0.0, 1.2, 3.2])  # beside (+z) and above the creature
-    spec.body(settings.creature.root).add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                                 pos=list(offset), xyaxes=_camera_axes(-offset), fovy=45)
+    spec.body(settings.creature.root).add_camera(
+        name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=list(offset),
+        xyaxes=_camera_axes(-offset), fovy=45)
     start, light = np.array(settings.task.start), np.array(settings.task.light)
     tail = start - np.array([settings.creature.length, 0.0, 0.0])
     centre = (tail + light) / 2
