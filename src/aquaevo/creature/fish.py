@@ -28,10 +28,10 @@ class FishDesign(BodyPlan):
     # (length along x, height along y, width along z) of each box, m: fore-body, rear body,
     # peduncle, caudal fin
     segments: tuple[tuple[float, float, float], ...] = (
-        (0.35, 0.12, 0.06),
-        (0.20, 0.08, 0.04),
-        (0.15, 0.04, 0.025),
-        (0.15, 0.30, 0.01),
+        (0.40, 0.14, 0.07),
+        (0.23, 0.09, 0.045),
+        (0.17, 0.045, 0.03),
+        (0.17, 0.34, 0.012),
     )
     joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit, front first
     eye_radius: float = 0.02  # m
