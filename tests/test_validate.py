@@ -43,6 +43,9 @@ def test_cli_json_schema_and_exit_code():
     assert doc["passed"] is True and len(doc["checks"]) > len(all_checks())
     names = {c["name"] for c in doc["checks"]}
     assert "creature_random_median_fitness_change_at_half_dt" in names
+    for kind in ("eel", "fish"):  # every built-in body plan is checked
+        assert f"creature_random_{kind}_median_fitness_change_at_half_dt" in names
+        assert f"creature_random_{kind}0_joint_speed_over_command" in names
     for check in doc["checks"]:
         assert {"name", "expected", "measured", "rel_error", "passed"} <= set(check)
         assert check["passed"] is True

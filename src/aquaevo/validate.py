@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from aquaevo.water.checks import Check, all_checks
 from aquaevo.water.config import WaterConfig
 
@@ -15,8 +17,13 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
         from aquaevo.task.world import EpisodeSettings
         from aquaevo.validate_creature import creature_checks, random_genomes
 
+        from aquaevo.creature import EelDesign, FishDesign
+
         settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
         checks += creature_checks(random_genomes(settings), settings)
+        for other in (EelDesign(), FishDesign()):  # the other built-in body plans
+            s = replace(settings, creature=other)
+            checks += creature_checks(random_genomes(s), s, label=f"random_{other.kind}")
     for run_dir in runs:
         from pathlib import Path
 
