@@ -227,3 +227,17 @@ def test_settings_keys_of_the_mjcf_kind(tmp_path):
     (tmp_path / "c.toml").write_text('[creature]\nkind = "mjcf"\n')
     with pytest.raises(ValueError, match="creature.path must name the creature's MJCF file"):
         load_settings(tmp_path / "c.toml")
+
+
+def test_the_flag_replaces_only_the_path_of_a_configs_mjcf_creature(tmp_path):
+    shutil.copy(EXAMPLE, tmp_path / "a.xml")
+    (tmp_path / "b.xml").write_text(EXAMPLE.read_text().replace('range="-50 50"',
+                                                                'range="-45 45"'))
+    (tmp_path / "c.toml").write_text('[creature]\nkind = "mjcf"\npath = "a.xml"\n'
+                                     "keep_gains = true\n")
+    out = aquaevo("evolve", "--config", tmp_path / "c.toml", "--creature", "b.xml", "--out",
+                  "run", *SMALL, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    creature = saved_settings(tmp_path / "run").creature
+    assert creature.keep_gains is True  # the config's key stays
+    assert (tmp_path / "run" / "creature.xml").read_text() == (tmp_path / "b.xml").read_text()

@@ -49,8 +49,8 @@ def _evolve(args: argparse.Namespace) -> int:
     if args.steps is not None:
         flags["task"]["steps"] = args.steps
     def with_creature(base):
-        """``--creature`` wins over the config's [creature] (whose keys stay when it names the
-        same built-in kind)."""
+        """``--creature`` wins over the config's [creature], whose other keys stay when it names
+        the same kind (for an MJCF file: all but its path)."""
         if not args.creature:
             return base
         from dataclasses import replace
@@ -58,9 +58,11 @@ def _evolve(args: argparse.Namespace) -> int:
         from aquaevo.creature import creature_named
 
         chosen = creature_named(args.creature)
-        if chosen.kind == base.creature.kind and chosen.kind != "mjcf":
-            return base
-        return replace(base, creature=chosen)
+        if chosen.kind != base.creature.kind:
+            return replace(base, creature=chosen)
+        if chosen.kind == "mjcf":
+            return replace(base, creature=replace(base.creature, path=chosen.path, sha256=None))
+        return base
 
     try:
         if args.resume:
