@@ -9,8 +9,9 @@ import os
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-import aquaevo  # noqa: E402, F401  (registers the plugins)
 import matplotlib  # noqa: E402
+
+import aquaevo  # noqa: E402, F401  (registers the plugins)
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

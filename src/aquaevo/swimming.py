@@ -14,8 +14,8 @@ recorded episode (``aquaevo.evaluate.record``). Keys of ``aquaevo analyze --json
   flatfish's tail swings 0.6 m at 0.1 Hz as it porpoises), which is not a beat;
 - ``strouhal``: St = f A / U, A (``tail_amplitude_m``) the peak-to-peak of the excursion's
   component at f (twice its amplitude through a Hann window, along the major axis of the ellipse
-  it traces: the peak-to-peak of a sinusoidal beat; Taylor, Nudds & Thomas 2003: cruising animals swim at St
-  0.2-0.4);
+  it traces: the peak-to-peak of a sinusoidal beat; Taylor, Nudds & Thomas 2003: cruising animals
+  swim at St 0.2-0.4);
 - ``slip_ratio``: U / V, V = 2 pi f ds / dphi the speed of the body wave, dphi/ds the slope of a
   least-squares line through the joints' phases (at f, over the window) against their rest
   position along the body, over the longest run of neighbouring joints that move (as ``wave``

@@ -14,10 +14,9 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
     directory's elite, one by one, at that run's own settings) and return the results."""
     checks = [thunk() for thunk in all_checks(water)]
     if creature:
+        from aquaevo.creature import EelDesign, FishDesign
         from aquaevo.task.world import EpisodeSettings
         from aquaevo.validate_creature import creature_checks, random_genomes
-
-        from aquaevo.creature import EelDesign, FishDesign
 
         settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
         checks += creature_checks(random_genomes(settings), settings)
