@@ -96,7 +96,7 @@ def swimming_measures(rec: Recording, model: mujoco.MjModel, light, root: str,
     moved = rec.com[i1] - rec.com[i0]
     distance = float(np.linalg.norm(moved))
     speed = distance / duration
-    out["body_lengths_per_s"] = speed / length
+    out["body_lengths_per_s"] = float(speed / length)
     if distance < 0.1 * length:
         return out
     e = moved / distance
@@ -112,7 +112,7 @@ def swimming_measures(rec: Recording, model: mujoco.MjModel, light, root: str,
     u, v = 2 * c.real / window.sum(), 2 * c.imag / window.sum()
     amplitude = 2 * math.sqrt(max(np.linalg.eigvalsh(np.outer(u, u) + np.outer(v, v))))
     out["beat_frequency_hz"] = frequency
-    out["strouhal"] = frequency * amplitude / speed
+    out["strouhal"] = float(frequency * amplitude / speed)
     out["tail_amplitude_m"] = amplitude
     out["slip_ratio"] = _slip(rec, i0, i1, control_dt, anchors, speed)
     work = float(rec.positive_work[i1] - rec.positive_work[i0])
