@@ -157,7 +157,8 @@ def test_the_creatures_own_substeps_win_and_refine():
     assert fine.physics.substeps == 8 and fine.creature.substeps == 8
     assert Settings(creature=EelDesign(substeps=3)).episode.physics.substeps == 3
     assert EpisodeSettings(creature=EelDesign()).physics.substeps == 3  # the eel's default
-    assert EpisodeSettings(creature=FishDesign()).physics.substeps == 2  # unset: the run's
+    assert EpisodeSettings(creature=FishDesign()).physics.substeps == 3  # the fish's too
+    assert EpisodeSettings(creature=FishDesign(substeps=None)).physics.substeps == 2  # the run's
     with pytest.raises(ValueError, match="creature.substeps must be an integer"):
         EelDesign(substeps=0)
 

@@ -39,7 +39,9 @@ class FishDesign(BodyPlan):
     density: float = WATER_DENSITY  # kg/m^3, mean density of every part
     motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
     motor_torque: float = 20.0  # N m
-    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+    # physics steps per control step (None: physics.substeps). 3 (1/180 s): at 1/120 s one elite
+    # in five failed the convergence criterion (+3.2 % at dt/4), its joints riding their stops
+    substeps: int | None = 3
 
     def __post_init__(self) -> None:
         if not 3 <= len(self.segments) <= MAX_SERVOS + 1:
