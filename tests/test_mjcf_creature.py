@@ -140,6 +140,8 @@ def test_mesh_files_are_copied_beside_the_runs_copy(tmp_path):
         (tmp_path / "meshes" / "fin.obj").read_bytes()
     shutil.rmtree(tmp_path / "meshes")
     settings = saved_settings(run).episode
+    assert settings.creature.sha256 != hashlib.sha256((run / "creature.xml").read_bytes()) \
+        .hexdigest()  # the meshes are in the digest too
     genome, info = load_elite(run, settings.layout.size)
     world = build_world(settings)
     assert record(genome, world=world).fitness == info["fitness"]
@@ -147,6 +149,12 @@ def test_mesh_files_are_copied_beside_the_runs_copy(tmp_path):
     meshes = [g for b in page["bodies"] for g in b["geoms"] if g["type"] == "mesh"]
     assert len(meshes) == 1 and len(meshes[0]["faces"]) == 3 * 12
     assert len(meshes[0]["vertices"]) == 3 * 8
+    # a changed mesh file of the copy is refused on resume, in one line
+    with open(run / "creature" / "fin.obj", "a") as f:
+        f.write("# edited\n")
+    out = aquaevo("evolve", "--resume", run, "--quiet")
+    assert out.returncode == 2 and "was changed after the run started" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
 
 
 def test_a_creature_of_another_density_is_accepted_with_a_warning(tmp_path):
@@ -190,6 +198,22 @@ REFUSALS = {
                                         'name="w"/></plugin></extension>'),
                      "the plugin aquaevo.water is not allowed in a creature"),
     "missing_file": (None, "does not exist"),
+    "include": (creature_xml(extra='<include file="more.xml"/>'),
+                "<include> is not supported in a creature"),
+    "texture_file": (creature_xml(extra='<asset><texture name="t" type="2d" file="t.png"/>'
+                                        '</asset>'), "<texture file> is not supported"),
+    "root_in_a_frame": (creature_xml().replace('<body name="head" >', '<frame pos="1 2 3">'
+                                               '<body name="head">').replace(
+        "</body>\n    \n  </worldbody>", "</body></frame>\n  </worldbody>"),
+        "not inside a <frame>"),
+    "gear": (creature_xml(actuators='<velocity name="g" joint="j1" kv="1" gear="2"/>'),
+             'actuator "g" has gear 2 0 0 0 0 0; a servo must have gear 1'),
+    "reserved_name": (creature_xml().replace('name="hull"', 'name="light"'),
+                      'the name "light" (a <geom>) is the world\'s own'),
+    "mesh_outside": (creature_xml(geom_type="mesh", extra='<asset><mesh name="fin" '
+                                                          'file="../fin.obj"/></asset>').replace(
+        'type="mesh" size="0.15 0.05 0.01"', 'type="mesh" mesh="fin"'),
+        "names the file '../fin.obj'; give it relative to the creature file"),
 }
 
 

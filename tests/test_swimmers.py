@@ -154,7 +154,11 @@ def test_the_creatures_own_substeps_win_and_refine():
     assert settings.physics.substeps == 4
     assert build_world(settings).model.opt.timestep == pytest.approx(1 / 240)
     fine = refined(settings, 2)
-    assert fine.physics.substeps == 8 and fine.creature.substeps == 8
+    assert fine.physics.substeps == 8 and fine.creature.substeps is None
+    assert build_world(fine).model.opt.timestep == pytest.approx(1 / 480)
+    # the largest a creature may declare refines too (the check multiplies by 4)
+    big = refined(EpisodeSettings(creature=EelDesign(substeps=64)), 4)
+    assert big.physics.substeps == 256
     assert Settings(creature=EelDesign(substeps=3)).episode.physics.substeps == 3
     assert EpisodeSettings(creature=EelDesign()).physics.substeps == 3  # the eel's default
     assert EpisodeSettings(creature=FishDesign()).physics.substeps == 3  # the fish's too

@@ -73,10 +73,12 @@ def dominant_frequency(signals: np.ndarray, dt: float, band: tuple[float, float]
     return float(frequency), c
 
 
-def travelling_wave(angles: np.ndarray, dt: float) -> dict:
-    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s; see the module."""
+def travelling_wave(angles: np.ndarray, dt: float, band: tuple[float, float] = FREQ_RANGE
+                    ) -> dict:
+    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s, its frequency
+    searched over ``band`` (Hz); see the module."""
     x = np.asarray(angles, dtype=float)
-    frequency, c = dominant_frequency(x, dt)
+    frequency, c = dominant_frequency(x, dt, band)
     amplitude = 2 * np.abs(c) / len(x)
     phase = np.angle(c)
     moving = (amplitude >= MIN_AMPLITUDE) & (amplitude >= MIN_RELATIVE_AMPLITUDE * amplitude.max())

@@ -17,13 +17,15 @@ recorded episode (``aquaevo.evaluate.record``). Keys of ``aquaevo analyze --json
   it traces: the peak-to-peak of a sinusoidal beat; Taylor, Nudds & Thomas 2003: cruising animals
   swim at St 0.2-0.4);
 - ``slip_ratio``: U / V, V = 2 pi f ds / dphi the speed of the body wave, dphi/ds the slope of a
-  least-squares line through the joints' phases (at f, over the window) against their rest
-  position along the body, over the longest run of neighbouring joints that move (as ``wave``
-  defines it) when that run has at least 3 joints and a direction; null otherwise. Negative when
-  the wave runs from tail to head;
+  least-squares line through the joints' phases against their rest position along the body (the
+  wave measure over the window, its frequency searched over the beat's band 0.5-5 Hz), over the
+  longest run of neighbouring joints that move (as ``wave`` defines it) when that run has at
+  least 3 joints and a direction; null otherwise. Negative when the wave runs from tail to head;
 - ``cost_of_transport``: the servos' positive work over the window, sum over physics steps of
-  max(0, force x joint speed) dt, over mass x distance travelled (J/(kg m)); null when the centre
-  of mass moved less than a tenth of a body length.
+  max(0, force x joint speed) dt, over mass x distance travelled (J/(kg m)).
+
+When the centre of mass moved less than a tenth of a body length over the window, every measure
+but the speed is null (a creature that does not swim has no beat, St, slip or cost of transport).
 """
 
 from __future__ import annotations
@@ -54,7 +56,7 @@ def steady_window(rec: Recording, light: np.ndarray, length: float, start_s: flo
 
 def _slip(rec: Recording, i0: int, i1: int, dt: float, anchors: np.ndarray, speed: float
           ) -> float | None:
-    wave = travelling_wave(rec.joint_angle[i0:i1 + 1], dt)
+    wave = travelling_wave(rec.joint_angle[i0:i1 + 1], dt, BEAT_BAND)
     if wave["direction"] == "none":
         return None
     lags = wave["phase_lag_rad"]

@@ -35,11 +35,12 @@ SPEED_TOL = 0.20
 
 
 def refined(settings: EpisodeSettings, factor: int) -> EpisodeSettings:
-    """The same episode at 1/factor of the physics timestep (factor x the substeps, the
-    creature's own substeps too when it declares them)."""
+    """The same episode at 1/factor of the physics timestep: factor x the substeps in effect (a
+    creature's own, which ``settings.physics`` already holds), on ``physics`` (the creature's
+    own key unset, so that it does not override them)."""
     creature = settings.creature
     if getattr(creature, "substeps", None) is not None:
-        creature = replace(creature, substeps=factor * creature.substeps)
+        creature = replace(creature, substeps=None)
     return replace(settings, creature=creature,
                    physics=replace(settings.physics, substeps=factor * settings.physics.substeps))
 

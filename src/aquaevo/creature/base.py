@@ -35,11 +35,11 @@ def positive(owner: str, name: str, value, *, allow_zero: bool = False) -> float
     return float(value)
 
 
-def check_substeps(value) -> None:
+def check_substeps(value, limit: int = 64) -> None:
     if value is not None and (isinstance(value, bool) or not isinstance(value, int)
-                              or not 1 <= value <= 64):
-        raise ValueError(f"creature.substeps must be an integer in [1, 64] or unset (the run's "
-                         f"physics.substeps), got {value!r}")
+                              or not 1 <= value <= limit):
+        raise ValueError(f"creature.substeps must be an integer in [1, {limit}] or unset (the "
+                         f"run's physics.substeps), got {value!r}")
 
 
 class BodyPlan:

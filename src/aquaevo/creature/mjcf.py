@@ -9,7 +9,8 @@
 - every site whose name starts with ``eye`` is a light sensor, in file order (1 to 8); a site
   ``tip`` marks the tail tip (else the rear-most point of the geoms);
 - geoms are boxes, spheres or meshes; masses are the file's, buoyancy comes from the volumes;
-- no ``<option>`` and no water plugin (the run sets both).
+- no ``<option>`` and no aquaevo plugin (the run sets both), no ``<include>`` and no files but
+  meshes, no element named as one of the world's own (RESERVED_NAMES), servos with gear 1.
 
 Everything else is refused with one line naming the element. Mesh files are read from a folder
 ``creature/`` beside the file when there is one (a run directory's copy), else from where the
@@ -72,8 +73,21 @@ def geom_volume(model: mujoco.MjModel, g: int) -> float:
     return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6)
 
 
-def sha256_of(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def sha256_of(path: Path, meshes: tuple[Path, ...] = ()) -> str:
+    """SHA-256 of the file followed by its mesh files, in order (of the file alone without)."""
+    digest = hashlib.sha256(path.read_bytes())
+    for mesh in meshes:
+        digest.update(mesh.read_bytes())
+    return digest.hexdigest()
+
+
+# names the world gives its own elements (task/world.py): a creature may not use them
+RESERVED_NAMES = {"bottom", "light", "lamp", "water", "glow", "follow", "overview", "brain"}
+OTHER_FILES = ("include", "texture", "hfield", "skin", "model")  # tags that may name a file
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split())
 
 
 @dataclass(frozen=True)
@@ -108,6 +122,17 @@ def check_file(path: Path) -> CreatureFile:
     except (ET.ParseError, OSError) as err:
         raise ValueError(f"{where} does not parse as XML: {err}") from None
     for el in tree.iter():
+        if el.tag in OTHER_FILES and (el.tag == "include" or el.get("file")):
+            raise ValueError(f"{where}: <{el.tag}{' file' if el.tag != 'include' else ''}> is "
+                             "not supported in a creature (the run copies the file and its "
+                             "mesh files only); inline it")
+        if el.get("name") in RESERVED_NAMES:
+            raise ValueError(f"{where}: the name \"{el.get('name')}\" (a <{el.tag}>) is the "
+                             f"world's own; rename it (reserved: "
+                             f"{', '.join(sorted(RESERVED_NAMES))})")
+        if el.tag == "worldbody" and any(child.tag == "frame" for child in el):
+            raise ValueError(f"{where}: the worldbody must hold the creature's root body itself, "
+                             "not inside a <frame> (the run places the root)")
         if el.tag == "option":
             raise ValueError(f"{where}: <option> is not allowed in a creature (the run sets the "
                              "timestep, integrator and gravity); remove it")
@@ -117,7 +142,7 @@ def check_file(path: Path) -> CreatureFile:
     try:
         spec = open_spec(path)
     except ValueError as err:
-        raise ValueError(f"{where} is not valid MJCF: {str(err).strip()}") from None
+        raise ValueError(f"{where} is not valid MJCF: {_one_line(err)}") from None
     roots = list(spec.worldbody.bodies)
     if len(roots) != 1:
         raise ValueError(f"{where}: the worldbody must hold exactly one body (the creature's "
@@ -135,9 +160,9 @@ def check_file(path: Path) -> CreatureFile:
             raise ValueError(f"{where}: {_label(g, 'geom', i)} is a {g.type.name[7:].lower()}; "
                              "the water supports box, sphere and mesh geoms only")
     for i, m in enumerate(spec.meshes):
-        if m.file and Path(m.file).is_absolute():
-            raise ValueError(f"{where}: {_label(m, 'mesh', i)} names an absolute file; give it "
-                             "relative to the creature file (or its meshdir)")
+        if m.file and (Path(m.file).is_absolute() or ".." in Path(m.file).parts):
+            raise ValueError(f"{where}: {_label(m, 'mesh', i)} names the file {m.file!r}; give "
+                             "it relative to the creature file (or its meshdir), inside it")
     joints = {j.name: j for j in spec.joints if j.name}
     if not spec.actuators:
         raise ValueError(f"{where} has no actuator; the brain needs 1 to {MAX_SERVOS} velocity "
@@ -152,6 +177,10 @@ def check_file(path: Path) -> CreatureFile:
             raise ValueError(f"{where}: {_label(a, 'actuator', i)} is not a velocity servo on a "
                              "hinge joint; every actuator must be <velocity joint=\"HINGE\" "
                              "kv=\"...\"/>")
+        if list(a.gear) != [1, 0, 0, 0, 0, 0]:
+            raise ValueError(f"{where}: {_label(a, 'actuator', i)} has gear "
+                             f"{' '.join(f'{g:g}' for g in a.gear)}; a servo must have gear 1 "
+                             "(the servo rule and the brain's speeds are the joint's own)")
     eyes = [s.name for s in spec.sites if s.name.startswith("eye")]
     if not 1 <= len(eyes) <= MAX_EYES:
         raise ValueError(f"{where} has {len(eyes)} eye sites (sites named eye...); a creature "
@@ -160,7 +189,7 @@ def check_file(path: Path) -> CreatureFile:
     try:
         model = spec.copy().compile()
     except ValueError as err:
-        raise ValueError(f"{where} does not compile: {str(err).strip()}") from None
+        raise ValueError(f"{where} does not compile: {_one_line(err)}") from None
     volume = sum(geom_volume(model, g) for g in range(model.ngeom))
     if volume <= 0:
         raise ValueError(f"{where} has no geom with a volume; the water needs boxes, spheres or "
@@ -198,7 +227,7 @@ class MjcfCreature(BodyPlan):
         path = Path(self.path).expanduser().resolve()
         object.__setattr__(self, "path", str(path))
         info = check_file(path)
-        digest = sha256_of(path)
+        digest = sha256_of(path, info.meshes)
         if self.sha256 is not None and self.sha256 != digest:
             raise ValueError(f"creature file {path} was changed after the run started (its "
                              f"SHA-256 is {digest}, the run recorded {self.sha256}); restore it "
@@ -255,7 +284,8 @@ class MjcfCreature(BodyPlan):
         root.pos = list(start)
         root.quat = [1, 0, 0, 0]
         if not list(root.joints):
-            root.add_freejoint(name="root")
+            taken = any(j.name == "root" for j in spec.joints)
+            root.add_freejoint(**({} if taken else {"name": "root"}))
         actuators = list(spec.actuators)
         if not self.keep_gains:
             gains = effective_inertias(spec, [a.target for a in actuators])
