@@ -163,3 +163,17 @@ def test_replay_page_draws_a_mesh_creature_in_headless_chromium(tmp_path):
 
     assert json.loads(drawn) == {"box": 2, "sphere": 1, "mesh": 1, "triangles": 12}
     assert shot[:500, :, :3].astype(float).std() > 10
+
+
+def test_analyze_takes_a_moved_light(run_dir):
+    import json
+
+    default = json.loads(aquaevo("analyze", run_dir, "--json").stdout)
+    same = json.loads(aquaevo("analyze", run_dir, "--json", "--light", "5.5,5,0").stdout)
+    assert same == default and default["light"] == [5.5, 5.0, 0.0]
+    moved = json.loads(aquaevo("analyze", run_dir, "--json", "--light", "0,5,5.5").stdout)
+    assert moved["light"] == [0.0, 5.0, 5.5]
+    assert moved["fitness"] != default["fitness"]
+    assert moved["motionless_fitness"] != default["motionless_fitness"]
+    bad = aquaevo("analyze", run_dir, "--light", "1,2", check=False)
+    assert bad.returncode == 2 and "expected X,Y,Z in metres" in bad.stderr

@@ -164,6 +164,7 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "output_amplitude_rad_s": [float(a) for a in amp],
         "diverged": rec.diverged,
         "creature": settings.creature.kind,
+        "light": [float(v) for v in settings.task.light],
         **swimming,
     }
 

@@ -215,7 +215,11 @@ def _analyze(args: argparse.Namespace) -> int:
 
     from aquaevo.analysis import analyze, format_analysis
 
+    from dataclasses import replace
+
     settings, genome, _ = _run_elite("analyze", Path(args.dir))
+    if args.light is not None:
+        settings = replace(settings, task=replace(settings.task, light=args.light))
     result = analyze(genome, settings)
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))
     return 0
@@ -298,6 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "timestep robustness, the travelling wave")
     p.add_argument("dir", metavar="DIR", help="a run directory")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--light", type=_light, metavar="X,Y,Z",
+                   help="measure with the light moved there (m; default: the run's task.light)")
     p.set_defaults(func=_analyze)
     return parser
 
