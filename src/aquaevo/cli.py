@@ -211,11 +211,10 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
+    from dataclasses import replace
     from pathlib import Path
 
     from aquaevo.analysis import analyze, format_analysis
-
-    from dataclasses import replace
 
     settings, genome, _ = _run_elite("analyze", Path(args.dir))
     if args.light is not None:
