@@ -22,7 +22,7 @@ from mujoco import batch as mj_batch
 
 from aquaevo.brain.reference import state_slices
 from aquaevo.creature.base import rest_geometry
-from aquaevo.task.world import EpisodeSettings, World, build_world
+from aquaevo.task.world import LIGHT_BODY, EpisodeSettings, World, build_world
 
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                  mujoco.mjtWarning.mjWARN_BADQPOS)
@@ -66,6 +66,7 @@ class Evaluator:
         self._batch: mj_batch.Batch | None = None
         self._cache: dict[bytes, float] = {}  # genome bytes -> fitness, of the last call only
         self._slices = state_slices(self.settings.creature.n_actuators)
+        self._light_mocap = light_mocap(self.world.model)
 
     @property
     def genome_size(self) -> int:
@@ -81,11 +82,14 @@ class Evaluator:
                                          nthread=min(self.threads, n))
         return self._batch
 
-    def _simulate(self, genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _simulate(self, genomes: np.ndarray, lights: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
         n = len(genomes)
         batch = self._get_batch(n)
-        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)  # (resets mocap_pos: set lights after)
         batch.bind("userdata")[:] = genomes
+        if lights is not None:
+            batch.bind("mocap_pos")[:, self._light_mocap, :] = lights
         failed = np.zeros(n, bool)
         try:
             batch.step(nstep=self.nstep)
@@ -123,6 +127,26 @@ class Evaluator:
             diverged[i] = not np.isfinite(fitness[i])
         self._cache = dict(zip(keys, fitness.tolist(), strict=True))  # bounded: one population
         return Evaluation(fitness, diverged, known)
+
+
+    def evaluate_lights(self, genomes: np.ndarray, lights) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (4) of every genome (P, n) with every light (K, 3), m: fitness and diverged, each
+        (P, K), from one batch of P x K simulations, each with its own light (bit-identical to
+        worlds built with ``task.light`` at each light; no reuse)."""
+        genomes = check_genomes(genomes, self.genome_size)
+        lights = np.asarray(lights, dtype=np.float64)
+        if lights.ndim != 2 or lights.shape[1] != 3 or not np.all(np.isfinite(lights)):
+            raise ValueError(f"lights must be a (K, 3) array of finite positions (m), got shape "
+                             f"{lights.shape}")
+        p, k = len(genomes), len(lights)
+        f, dv = self._simulate(np.repeat(genomes, k, axis=0), np.tile(lights, (p, 1)))
+        return f.reshape(p, k), dv.reshape(p, k)
+
+
+def light_mocap(model: mujoco.MjModel) -> int:
+    """The mocap index of the world's light body (see task.world.LIGHT_BODY)."""
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, LIGHT_BODY)
+    return int(model.body_mocapid[body])
 
 
 def evaluate(genomes: np.ndarray, settings: EpisodeSettings | None = None, *,
@@ -170,7 +194,7 @@ class Recording:
 
 
 def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
-           world: World | None = None, water_forces: bool = False) -> Recording:
+           world: World | None = None, water_forces: bool = False, light=None) -> Recording:
     """Re-simulate one genome with the same model and steps as evaluation, reading the state at
     every control step (extra mj_forward calls leave the episode unchanged: the brain commits its
     state only when a step is taken). ``water_forces`` adds each body's water force (from the
@@ -179,6 +203,8 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     s = world.settings
     model, data = world.model, mujoco.MjData(world.model)
     data.userdata[:] = check_genomes(np.asarray(genome)[None], world.layout.size)[0]
+    if light is not None:  # this episode's light (the world's task.light otherwise)
+        data.mocap_pos[light_mocap(model)] = np.asarray(light, dtype=np.float64)
     names = tuple(s.creature.body_names)
     bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names]
     n = s.creature.n_actuators

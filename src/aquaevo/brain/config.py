@@ -58,7 +58,10 @@ class BrainConfig:
         return GenomeLayout(n_in, self.hidden or 2 * n_in, 2 * n_actuators, n_actuators,
                             self.biases)
 
-    def plugin_config(self, *, sensors: list[str], light, substeps: int) -> dict[str, str]:
+    def plugin_config(self, *, sensors: list[str], light, substeps: int,
+                      light_body: str | None = None) -> dict[str, str]:
+        """The plugin's config; with ``light_body`` (a mocap body) the light is that body's
+        mocap_pos, each simulation's own, and ``light`` only its default."""
         cfg = {
             "sensors": " ".join(sensors),
             "light": " ".join(repr(float(v)) for v in light),
@@ -72,6 +75,8 @@ class BrainConfig:
         }
         if self.hidden is not None:
             cfg["hidden"] = str(self.hidden)
+        if light_body:
+            cfg["light_body"] = light_body
         return cfg
 
 

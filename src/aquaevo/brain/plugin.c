@@ -11,7 +11,10 @@
 //   hidden = tanh(x W1 [+ b1]),  out = tanh(hidden W2 [+ b2])        (W1: n_in x n_hidden)
 //   R_i = r_max (out_2i + 1) / 2,  Omega_i = omega_max (out_2i+1 + 1) / 2
 //   target_i = R_i sin(phase_i + phi_i),  then phase_i += Omega_i * control_dt
-// and adds sum_j |light - sensor_j| to the fitness.  Genome layout (userdata):
+// and adds sum_j |light - sensor_j| to the fitness.  The light is the config key `light` (a
+// constant of the model), or, with `light_body`, the named mocap body's mocap_pos: state of each
+// simulation, so that one batch can hold a population times several lights.  Genome layout
+// (userdata):
 //   [W1 (n_in*n_hidden, row-major), b1 (n_hidden, if biases), W2 (n_hidden*n_out), b2 (n_out, if
 //    biases), phi (n_act)]
 //
@@ -51,7 +54,7 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
-  "normalize", "limit_brake",
+  "normalize", "limit_brake", "light_body",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
@@ -59,6 +62,7 @@ typedef struct {
   int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize;
   int nparam;
   mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
+  int light_mocap;              // -1: the constant light; else the mocap body holding the light
   int act_dof[AB_MAX_ACT];      // the actuated hinge's dof
   int act_qpos[AB_MAX_ACT];     // its qpos address
   int act_limited[AB_MAX_ACT];  // 1: the joint has a range, which the servo guard respects
@@ -170,6 +174,16 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
     if (*p) mju_error("%s: config key 'light' must be three numbers (x y z, m), got '%s'", AB_NAME, l);
   }
 
+  c->light_mocap = -1;
+  const char* lb = ab_str(m, instance, "light_body");
+  if (lb && *lb) {
+    int body = mj_name2id(m, mjOBJ_BODY, lb);
+    if (body < 0 || m->body_mocapid[body] < 0) {
+      mju_error("%s: config key 'light_body' must name a mocap body, got '%s'", AB_NAME, lb);
+    }
+    c->light_mocap = m->body_mocapid[body];
+  }
+
   c->substeps = ab_integer(m, instance, "substeps", 8, 1, 1000000);
   c->r_max = ab_number(m, instance, "r_max", 12.0, 0);
   c->omega_max = ab_number(m, instance, "omega_max", 4 * mjPI, 0);
@@ -191,6 +205,11 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
 //---------------------------------- the controller ------------------------------------------------
 
 // the network's inputs, table 1
+// the light's position in this simulation
+static const mjtNum* ab_light(const abConfig* c, const mjData* d) {
+  return c->light_mocap >= 0 ? d->mocap_pos + 3 * c->light_mocap : c->light;
+}
+
 static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, const mjtNum* phi,
                       mjtNum* x) {
   int k = 0;
@@ -222,7 +241,8 @@ static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, cons
     int site = c->sensor_site[j];
     int body = m->site_bodyid[site];
     mjtNum dir[3], loc[3];
-    for (int a = 0; a < 3; a++) dir[a] = c->light[a] - d->site_xpos[3 * site + a];
+    const mjtNum* light = ab_light(c, d);
+    for (int a = 0; a < 3; a++) dir[a] = light[a] - d->site_xpos[3 * site + a];
     mju_mulMatTVec3(loc, d->xmat + 9 * body, dir);  // in the sensor body's frame
     mjtNum alpha = atan2(loc[2], loc[0]);  // horizontal plane: forward x, across z
     mjtNum beta = atan2(loc[1], loc[0]);   // frontal (vertical) plane: forward x, up y
@@ -292,9 +312,10 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
   int ok = ab_state_ok(c, m, d);
   st[S_DIV_P] = (st[S_DIV] != 0 || !ok) ? 1 : 0;
   mjtNum dist = 0;
+  const mjtNum* light = ab_light(c, d);
   for (int j = 0; j < c->nsensor; j++) {
     const mjtNum* p = d->site_xpos + 3 * c->sensor_site[j];
-    mjtNum dx = c->light[0] - p[0], dy = c->light[1] - p[1], dz = c->light[2] - p[2];
+    mjtNum dx = light[0] - p[0], dy = light[1] - p[1], dz = light[2] - p[2];
     dist += sqrt(dx * dx + dy * dy + dz * dz);
   }
   st[S_FIT_P] = st[S_FIT] + dist;

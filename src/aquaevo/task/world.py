@@ -22,6 +22,7 @@ from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
 
 GRAVITY = 9.80665  # m/s^2
+LIGHT_BODY = "light"  # the mocap body (and site) whose position is each simulation's light
 
 
 def _vec3(value, name: str) -> tuple[float, float, float]:
@@ -119,6 +120,10 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                             material="glow", group=2)
     spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
                              diffuse=[1, 0.95, 0.7])
+    # where the brain sees the light: a mocap body (no geom, so the water ignores it) whose
+    # mocap_pos is each simulation's own state, so that one batch can hold several lights
+    target = spec.worldbody.add_body(name=LIGHT_BODY, mocap=True, pos=list(settings.task.light))
+    target.add_site(name=LIGHT_BODY, size=[0.02, 0, 0], group=5)
     settings.creature.build(spec, settings.task.start)
     _add_cameras(spec, settings)
     if water:
@@ -129,7 +134,7 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
         plugin = spec.add_plugin(name="brain", plugin_name=BRAIN_PLUGIN, active=True)
         plugin.config = settings.brain.plugin_config(
             sensors=settings.creature.sensor_names, light=settings.task.light,
-            substeps=settings.physics.substeps)
+            substeps=settings.physics.substeps, light_body=LIGHT_BODY)
     return spec
 
 
