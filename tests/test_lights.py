@@ -64,3 +64,63 @@ def test_the_plugin_refuses_a_light_body_that_is_not_mocap():
     plugin.config = {**plugin.config, "light_body": "seg0"}
     with pytest.raises(Exception, match="config key 'light_body' must name a mocap body"):
         spec.compile()
+
+
+def test_the_held_out_light_distribution():
+    from aquaevo.phototaxis import LightDistribution
+
+    start = np.array([0.0, 5.0, 0.0])
+    lights = LightDistribution().sample(np.random.default_rng(0), 4000, start)
+    v = lights - start
+    d = np.linalg.norm(v, axis=1)
+    elevation = np.degrees(np.arcsin(v[:, 1] / d))
+    azimuth = np.degrees(np.arctan2(v[:, 2], v[:, 0])) % 360
+    assert d.min() >= 2.0 and d.max() <= 4.0 and abs(d.mean() - 3.0) < 0.05
+    assert np.abs(elevation).max() <= 30.0 + 1e-9
+    assert abs(np.abs(elevation).mean() - 15.0) < 0.5  # uniform in angle
+    counts = np.histogram(azimuth, bins=8, range=(0, 360))[0]
+    assert counts.min() > 400  # the full circle, behind the creature included
+    with pytest.raises(ValueError, match="light distances must be 0 < lo <= hi"):
+        LightDistribution(distance_m=(3.0, 2.0))
+
+
+def test_phototaxis_command_json(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from aquaevo.analysis import analyze
+    from aquaevo.phototaxis import light_distances
+    from aquaevo.run import load_elite, saved_settings
+
+    from conftest import small_run_config
+
+    def aquaevo(*args):
+        out = subprocess.run([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
+                             capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        return out.stdout
+
+    (tmp_path / "c.toml").write_text(small_run_config(steps=120, generations=2))
+    run = tmp_path / "run"
+    aquaevo("evolve", "--config", tmp_path / "c.toml", "--seed", 3, "--out", run, "--quiet")
+    doc = json.loads(aquaevo("phototaxis", run, "--n-lights", 4, "--json"))
+    assert set(doc) == {"seed", "n_lights", "success_rate", "median_closest_m", "lights"}
+    assert doc["seed"] == 2**32 + 3 and doc["n_lights"] == 4 and len(doc["lights"]) == 4
+    assert doc["success_rate"] == sum(r["reached"] for r in doc["lights"]) / 4
+    assert doc["median_closest_m"] == pytest.approx(np.median([r["closest_m"]
+                                                              for r in doc["lights"]]))
+    for r in doc["lights"]:
+        assert set(r) == {"position", "closest_m", "final_m", "reached"}
+        assert 2.0 <= np.linalg.norm(np.array(r["position"]) - [0, 5, 0]) <= 4.0
+        assert r["reached"] == (r["closest_m"] <= 0.5)
+    again = json.loads(aquaevo("phototaxis", run, "--n-lights", 4, "--json"))
+    assert again == doc
+    other = json.loads(aquaevo("phototaxis", run, "--n-lights", 4, "--seed", 7, "--json"))
+    assert other["seed"] == 7 and other["lights"][0]["position"] != doc["lights"][0]["position"]
+    # distances are measured as `aquaevo analyze` measures them
+    settings = saved_settings(run).episode
+    genome, _ = load_elite(run, settings.layout.size)
+    (same,) = light_distances(genome, settings, [settings.task.light])
+    a = analyze(genome, settings)
+    assert same["closest_m"] == a["min_distance_m"] and same["final_m"] == a["final_distance_m"]

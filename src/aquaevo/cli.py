@@ -224,6 +224,20 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _phototaxis(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from aquaevo.phototaxis import format_phototaxis, phototaxis
+    from aquaevo.run import saved_settings
+
+    run_dir = Path(args.dir)
+    settings, genome, _ = _run_elite("phototaxis", run_dir)
+    run_seed = saved_settings(run_dir).run.seed
+    doc = phototaxis(genome, settings, run_seed=run_seed, n_lights=args.n_lights, seed=args.seed)
+    print(json.dumps(doc, indent=2) if args.json else format_phototaxis(doc, settings.task.start))
+    return 0
+
+
 def _int_at_least(lo: int):
     """An argparse type: a whole number >= lo."""
 
@@ -304,6 +318,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--light", type=_light, metavar="X,Y,Z",
                    help="measure with the light moved there (m; default: the run's task.light)")
     p.set_defaults(func=_analyze)
+
+    p = sub.add_parser("phototaxis", help="test the elite on lights it never saw (drawn at 2-4 m "
+                       "from the start, any azimuth, +-30 deg elevation)")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--n-lights", type=_positive_int, default=32,
+                   help="held-out lights (default 32)")
+    p.add_argument("--seed", type=_nonnegative_int, default=None,
+                   help="their random seed (default: 2^32 + the run's seed, which no training "
+                        "uses)")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.set_defaults(func=_phototaxis)
     return parser
 
 

@@ -120,11 +120,12 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                             material="glow", group=2)
     spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
                              diffuse=[1, 0.95, 0.7])
-    # where the brain sees the light: a mocap body (no geom, so the water ignores it) whose
-    # mocap_pos is each simulation's own state, so that one batch can hold several lights
+    settings.creature.build(spec, settings.task.start)
+    # where the brain sees the light: a mocap body (no geom, so the water ignores it; after the
+    # creature, whose bodies keep their ids) whose mocap_pos is each simulation's own state, so
+    # that one batch can hold several lights
     target = spec.worldbody.add_body(name=LIGHT_BODY, mocap=True, pos=list(settings.task.light))
     target.add_site(name=LIGHT_BODY, size=[0.02, 0, 0], group=5)
-    settings.creature.build(spec, settings.task.start)
     _add_cameras(spec, settings)
     if water:
         add_water(spec, settings.water)
