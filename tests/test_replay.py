@@ -1,5 +1,6 @@
 """Seeing the swimming: replay (page, MP4, moved light), report figures, in a real browser."""
 
+import json
 import re
 import shutil
 import subprocess
@@ -73,11 +74,14 @@ def test_video_has_the_expected_frames_and_size(run_dir, tmp_path):
 def test_report_figures_and_their_data(run_dir):
     out = aquaevo("report", run_dir)
     assert f"report: {run_dir / 'report.html'}" in out.stdout
-    for name in ("fitness", "actuators", "snapshots", "trajectory"):
+    for name in ("fitness", "actuators", "snapshots", "trajectory", "phototaxis"):
         img = iio.imread(run_dir / "figures" / f"{name}.png")
         assert img.shape[0] > 100 and img.std() > 5, name
     html = (run_dir / "report.html").read_text()
     assert 'href="replay.html"' in html and "figures/actuators.png" in html
+    assert "figures/phototaxis.png" in html
+    held = json.loads(aquaevo("phototaxis", run_dir, "--json").stdout)
+    assert f"{100 * held['success_rate']:.0f} % of 32 reached (seed {held['seed']}" in html
     # the timestep convergence check, with the same figures as the criterion's
     conv = timestep_convergence(load_elite(run_dir, 2033)[0], saved_settings(run_dir).episode)
     cell = re.search(r'<td id="convergence" class="(pass|fail)">([^<]*)</td>', html)

@@ -88,6 +88,30 @@ def plot_trajectory(recording: Recording, light: np.ndarray, path: Path) -> plt.
     return fig
 
 
+def plot_held_out_lights(doc: dict, start, path: Path) -> plt.Figure:
+    """The held-out lights of ``aquaevo phototaxis`` around the start, top view: reached
+    (filled) and missed (open)."""
+    fig, ax = plt.subplots(figsize=(5.2, 5.0), dpi=110)
+    start = np.asarray(start, dtype=float)
+    for r in doc["lights"]:
+        x, _, z = np.asarray(r["position"]) - start
+        ax.plot(x, z, "o", ms=8, color="tab:green" if r["reached"] else "none",
+                mec="tab:green" if r["reached"] else "tab:red")
+    ax.plot(0, 0, ">", color="tab:blue", ms=10, label="start (heading +x)")
+    ax.plot([], [], "o", color="tab:green", label="reached (<= 0.5 m)")
+    ax.plot([], [], "o", color="none", mec="tab:red", label="missed")
+    ax.set_xlabel("x (m), ahead")
+    ax.set_ylabel("z (m), right")
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3)
+    ax.set_title(f"{doc['n_lights']} held-out lights: {100 * doc['success_rate']:.0f} % reached",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    return fig
+
+
 def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
     """Fig. 7: the episode from the fixed ``overview`` camera every 150 steps; returns the steps."""
     from aquaevo.replay.video import render_frames
@@ -120,6 +144,12 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
                                 figures / "trajectory.png")):
         plt.close(fig)
     plot_snapshots(world, genome, figures / "snapshots.png")
+    from aquaevo.phototaxis import phototaxis
+    from aquaevo.run import saved_settings
+
+    held_out = phototaxis(genome, world.settings, run_seed=saved_settings(run_dir).run.seed)
+    plt.close(plot_held_out_lights(held_out, world.settings.task.start,
+                                   figures / "phototaxis.png"))
 
     light = np.array(world.settings.task.light)
     dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)
@@ -142,6 +172,9 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
             f"{conv['fitness_half_dt']:.2f} ({100 * conv['change_half_dt']:.2f} %), at dt/4 "
             f"{conv['fitness_quarter_dt']:.2f} ({100 * conv['change_quarter_dt']:.2f} %); "
             f"allowed {100 * conv['tolerance']:.0f} % of f(dt)")),
+        ("held-out lights", f"{100 * held_out['success_rate']:.0f} % of {held_out['n_lights']} "
+                            f"reached (seed {held_out['seed']}; median closest "
+                            f"{held_out['median_closest_m']:.2f} m; aquaevo phototaxis)"),
         ("episode", f"{total.task.steps} steps of {total.physics.control_dt:.4f} s, "
                     f"{total.physics.substeps} physics substeps, {total.water.drag} drag"),
     ]
@@ -157,7 +190,9 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
             ("actuators", "the elite's actuator outputs (oscillator targets), steps 0-100 "
              "(fig. 8)"),
             ("snapshots", "the elite every 150 steps, fixed camera (fig. 7)"),
-            ("trajectory", "the head's path, top and side views")))
+            ("trajectory", "the head's path, top and side views"),
+            ("phototaxis", "lights never trained on, around the start (aquaevo phototaxis): "
+             "reached and missed")))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>aquaevo report: {html.escape(run_dir.name)}</title>
