@@ -67,7 +67,7 @@ def test_the_plugin_refuses_a_light_body_that_is_not_mocap():
 
 
 def test_the_held_out_light_distribution():
-    from aquaevo.phototaxis import LightDistribution
+    from aquaevo.task.lights import LightDistribution
 
     start = np.array([0.0, 5.0, 0.0])
     lights = LightDistribution().sample(np.random.default_rng(0), 4000, start)
@@ -124,3 +124,100 @@ def test_phototaxis_command_json(tmp_path):
     (same,) = light_distances(genome, settings, [settings.task.light])
     a = analyze(genome, settings)
     assert same["closest_m"] == a["min_distance_m"] and same["final_m"] == a["final_distance_m"]
+
+
+def _small(**task):
+    from aquaevo.settings import Settings, replace_settings
+
+    return replace_settings(Settings(), ga={"population": 8, "elite": 2, "parents": 2,
+                                           "random": 2},
+                            task={"steps": 90, **task}, run={"generations": 3, "seed": 5})
+
+
+def test_multi_light_fitness_is_the_mean_over_lights_of_eq4_over_the_motionless():
+    from aquaevo.analysis import motionless_fitness
+    from aquaevo.task.lights import motionless_genome
+
+    settings = EpisodeSettings(task=TaskSettings(steps=90))
+    genomes = random_genomes(settings, 3, seed=8)
+    ev = Evaluator(settings, threads=2)
+    f, _ = ev.evaluate_lights(genomes, LIGHTS)
+    still = []
+    for light in LIGHTS:
+        moved = replace(settings, task=replace(settings.task, light=tuple(light)))
+        still.append(motionless_fitness(moved))
+    # the motionless genome is bit for bit the motionless creature
+    m, _ = ev.evaluate_lights(motionless_genome(settings.layout)[None], LIGHTS)
+    assert m[0].tolist() == still
+    multi = ev.evaluate_multi(genomes, LIGHTS, reuse=False).fitness
+    np.testing.assert_array_equal(multi, np.mean(f / np.array(still)[None], axis=1))
+    # one light: eq. (4) itself
+    one = ev.evaluate_multi(genomes, LIGHTS[1:2], reuse=False).fitness
+    assert one.tolist() == f[:, 1].tolist()
+    again = ev.evaluate_multi(genomes, LIGHTS[1:2])
+    assert again.reused.all() and again.fitness.tolist() == one.tolist()
+
+
+def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
+    from aquaevo.run import evolve, load_checkpoint
+
+    settings = _small(n_lights=3, resample_lights=True)
+    evolve(settings, tmp_path / "whole", threads=2, progress=False)
+    from aquaevo.settings import replace_settings
+
+    evolve(replace_settings(settings, run={"generations": 2}), tmp_path / "part", threads=1,
+           progress=False)
+    cfg = tmp_path / "part" / "config.toml"
+    cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 3"))
+    evolve(None, tmp_path / "part", resume=True, threads=2, progress=False)
+
+    def rows(run):
+        return [r.rsplit(",", 1)[0] for r in (tmp_path / run / "history.csv").read_text()
+                .splitlines()]
+
+    assert rows("part") == rows("whole")
+    ck = load_checkpoint(tmp_path / "whole" / "checkpoint.npz")
+    assert len(ck.lights["current"]) == 3
+    # the lights are drawn anew each generation, from the distribution, off the run's seed
+    from aquaevo.task.lights import TrainingLights
+
+    tl = TrainingLights(settings.task, 5)
+    first, second = tl.for_generation().copy(), tl.for_generation().copy()
+    assert not np.array_equal(first, second)
+    d = np.linalg.norm(first - np.array(settings.task.start), axis=1)
+    assert np.all((d >= 2.0) & (d <= 4.0))
+    # fixed lights stay the same
+    tl = TrainingLights(_small(n_lights=3).task, 5)
+    assert np.array_equal(tl.for_generation().copy(), tl.for_generation())
+
+
+@pytest.mark.parametrize("task, message", [
+    ({"light_distance_m": [-1.0, 2.0]}, "task.light_distance_m must be \\[lo, hi\\] with 0 < lo"),
+    ({"light_distance_m": [3.0, 2.0]}, "task.light_distance_m must be \\[lo, hi\\]"),
+    ({"lights": []}, "task.lights must list at least one light"),
+    ({"lights": [[3.0, 5.0, 0.0]], "n_lights": 2}, "task.lights and task.n_lights exclude"),
+    ({"lights": [[3.0, -0.5, 0.0]]}, "task.lights\\[0\\] = \\[3.0, -0.5, 0.0\\] is at or below"),
+    ({"lights": [[0.2, 5.0, 0.0]]}, "task.lights\\[0\\] = \\[0.2, 5.0, 0.0\\] is inside the "
+                                    "creature"),
+    ({"n_lights": 4, "light_distance_m": [2.0, 40.0]}, "at or below the bottom"),
+    ({"n_lights": -1}, "task.n_lights must be an integer in \\[0, 1024\\]"),
+])
+def test_bad_light_settings_name_the_key(task, message, tmp_path):
+    import tomli_w
+
+    from aquaevo.settings import load_settings
+
+    path = tmp_path / "c.toml"
+    path.write_text(tomli_w.dumps({"task": task}))
+    with pytest.raises(ValueError, match=message):
+        load_settings(path)
+
+
+def test_phototaxis_draws_from_the_runs_distribution():
+    from aquaevo.phototaxis import phototaxis
+
+    settings = EpisodeSettings(task=TaskSettings(steps=30, light_distance_m=(1.5, 1.6)))
+    genome = random_genomes(settings, 1)[0]
+    doc = phototaxis(genome, settings, run_seed=0, n_lights=5)
+    for r in doc["lights"]:
+        assert 1.5 <= np.linalg.norm(np.array(r["position"]) - [0, 5, 0]) <= 1.6

@@ -129,6 +129,40 @@ class Evaluator:
         return Evaluation(fitness, diverged, known)
 
 
+    def evaluate_multi(self, genomes: np.ndarray, lights, *, reuse: bool = True) -> Evaluation:
+        """Fitness over several lights (K, 3): with K = 1 eq. (4) for that light; with more, the
+        mean over the lights of eq. (4) divided by that light's motionless fitness (a motionless
+        genome simulated in the same batch), so that near and far lights weigh alike. A genome
+        diverged on any light scores +inf. With ``reuse``, a genome of the previous call on the
+        same lights keeps its fitness."""
+        from aquaevo.task.lights import motionless_genome
+
+        genomes = check_genomes(genomes, self.genome_size)
+        lights = np.asarray(lights, dtype=np.float64)
+        key = lights.tobytes()
+        if key != getattr(self, "_multi_key", None):
+            self._multi_cache: dict[bytes, float] = {}
+            self._multi_key = key
+        keys = [g.tobytes() for g in genomes]
+        known = np.array([reuse and k in self._multi_cache for k in keys], bool)
+        fitness = np.empty(len(genomes))
+        todo = np.flatnonzero(~known)
+        if len(todo):
+            batch = genomes[todo]
+            if len(lights) > 1:
+                batch = np.vstack([batch, motionless_genome(self.world.layout)[None]])
+            f, dv = self.evaluate_lights(batch, lights)
+            if len(lights) > 1:
+                f = np.mean(f[:-1] / f[-1][None, :], axis=1)
+                dv = dv[:-1].any(axis=1)
+            else:
+                f, dv = f[:, 0], dv[:, 0]
+            fitness[todo] = np.where(dv, np.inf, f)
+        for i in np.flatnonzero(known):
+            fitness[i] = self._multi_cache[keys[i]]
+        self._multi_cache = dict(zip(keys, fitness.tolist(), strict=True))
+        return Evaluation(fitness, ~np.isfinite(fitness), known)
+
     def evaluate_lights(self, genomes: np.ndarray, lights) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (4) of every genome (P, n) with every light (K, 3), m: fitness and diverged, each
         (P, K), from one batch of P x K simulations, each with its own light (bit-identical to

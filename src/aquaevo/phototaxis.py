@@ -1,50 +1,28 @@
 """``aquaevo phototaxis``: the elite tested on lights it never saw (issue 11, item 3).
 
-The held-out lights are drawn from the run's light distribution: each at a distance from the
-start uniform in ``distance_m`` (default [2, 4] m), an azimuth uniform over the full circle about
-the vertical axis (0: straight ahead, +x; behind the creature included) and an elevation uniform
-in angle within +-``elevation_deg`` (default 30 deg). A run that trained on one light uses these
-defaults. The default seed is ``HELD_OUT_OFFSET + run.seed`` (2^32 + the run's seed), a stream no
-training uses (the GA draws from the run's seed itself). Each light's episode is the evaluation's
-own (the light set in the simulation's state); its distance is measured as ``aquaevo analyze``
+The held-out lights are drawn from the run's light distribution (``task.light_distance_m``,
+default [2, 4] m from the start; any azimuth about the vertical axis, behind the creature
+included; an elevation uniform in angle within +-``task.light_elevation_deg``, default 30 deg;
+``aquaevo.task.lights``). A run that trained on one light has these defaults. The default seed
+is ``HELD_OUT_OFFSET + run.seed`` (2^32 + the run's seed), a stream no training uses (the GA
+draws from the run's seed, the training lights from ``SeedSequence([seed, LIGHT_STREAM])``).
+Each light's episode is the evaluation's own (the light set in the simulation's state); its
+distance is measured as ``aquaevo analyze``
 measures it: the mean distance of the sensors to the light, closest over the episode and final.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from aquaevo.evaluate import record
+from aquaevo.task.lights import LightDistribution
 from aquaevo.task.world import EpisodeSettings, build_world
 
 HELD_OUT_OFFSET = 2**32
 REACHED_M = 0.5  # a light is reached when the sensors come this close
-
-
-@dataclass(frozen=True)
-class LightDistribution:
-    distance_m: tuple[float, float] = (2.0, 4.0)
-    elevation_deg: float = 30.0
-
-    def __post_init__(self) -> None:
-        lo, hi = self.distance_m
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
-            raise ValueError(f"light distances must be 0 < lo <= hi (m), got {self.distance_m!r}")
-        if not 0 <= self.elevation_deg <= 90:
-            raise ValueError(f"the light elevation must be in [0, 90] deg, got "
-                             f"{self.elevation_deg!r}")
-
-    def sample(self, rng: np.random.Generator, n: int, start) -> np.ndarray:
-        """(n, 3) positions (m) around ``start``."""
-        d = rng.uniform(*self.distance_m, n)
-        azimuth = rng.uniform(0.0, 2 * np.pi, n)
-        elevation = np.radians(rng.uniform(-self.elevation_deg, self.elevation_deg, n))
-        direction = np.stack([np.cos(elevation) * np.cos(azimuth), np.sin(elevation),
-                              np.cos(elevation) * np.sin(azimuth)], axis=1)
-        return np.asarray(start, dtype=float) + d[:, None] * direction
 
 
 def held_out_seed(run_seed: int) -> int:
@@ -70,8 +48,8 @@ def phototaxis(genome: np.ndarray, settings: EpisodeSettings, *, run_seed: int,
                distribution: LightDistribution | None = None) -> dict:
     """The held-out test (JSON-able; a diverged episode's distances are null)."""
     seed = held_out_seed(run_seed) if seed is None else int(seed)
-    lights = (distribution or LightDistribution()).sample(np.random.default_rng(seed), n_lights,
-                                                         settings.task.start)
+    distribution = distribution or LightDistribution.of_task(settings.task)
+    lights = distribution.sample(np.random.default_rng(seed), n_lights, settings.task.start)
     results = light_distances(genome, settings, lights)
     closest = [r["closest_m"] for r in results]
     for r in results:

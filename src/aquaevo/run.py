@@ -35,6 +35,7 @@ from aquaevo.creature.mjcf import MESH_FOLDER
 from aquaevo.evaluate import Evaluator
 from aquaevo.optim.ga import GA
 from aquaevo.settings import Settings, load_settings, settings_to_dict
+from aquaevo.task.lights import TrainingLights
 from aquaevo.validate_creature import convergence_warning, timestep_convergence
 
 CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG = (
@@ -102,6 +103,7 @@ class Checkpoint:
     ga_state: dict
     history: np.ndarray  # (generations done, 6)
     elapsed: float  # s of wall time spent in generations so far
+    lights: dict | None = None  # a multi-light run's TrainingLights state
 
     @property
     def done(self) -> int:
@@ -112,7 +114,10 @@ def save_checkpoint(run_dir: Path, ck: Checkpoint) -> None:
     state = dict(ck.ga_state)
     population = state.pop("population")
     best = state.pop("best_genome")
-    meta = json.dumps({"ga": state, "elapsed": ck.elapsed, "format": 1})
+    meta = {"ga": state, "elapsed": ck.elapsed, "format": 1}
+    if ck.lights is not None:
+        meta["lights"] = ck.lights
+    meta = json.dumps(meta)
 
     def write(f):
         np.savez(f, population=population, best_genome=np.zeros(0) if best is None else best,
@@ -139,7 +144,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
             history = z["history"]
         if history.ndim != 2 or history.shape[1] != 6:
             raise ValueError("history has the wrong shape")
-        return Checkpoint(state, history, float(meta["elapsed"]))
+        return Checkpoint(state, history, float(meta["elapsed"]), meta.get("lights"))
     except FileNotFoundError:
         raise RunError(f"no checkpoint at {path}") from None
     except Exception as err:  # a truncated or garbled file: zipfile, json, key or value errors
@@ -293,6 +298,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         log(line)
     generations = settings.run.generations
     ga = make_ga(settings)
+    lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
+              else None)
     history = np.zeros((0, 6))
     elapsed = 0.0
     if resume:
@@ -300,6 +307,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         if ck is not None:
             ga.load_state_dict(ck.ga_state)
             history, elapsed = ck.history, ck.elapsed
+            if lights is not None and ck.lights is not None:
+                lights.load_state_dict(ck.lights)
         if len(history) >= generations:
             return {"finished": True, "already": True, "generations": len(history),
                     "best": ga.best_fitness, "run_dir": str(run_dir)}
@@ -319,7 +328,12 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                 t0 = time.perf_counter()
                 population = ga.ask()
                 t1 = time.perf_counter()
-                result = evaluator.evaluate(population)
+                if lights is None:
+                    result = evaluator.evaluate(population)
+                else:
+                    result = evaluator.evaluate_multi(
+                        population, lights.for_generation(),
+                        reuse=not settings.task.resample_lights)
                 t2 = time.perf_counter()
                 before = ga.best_fitness
                 ga.tell(result.fitness)
@@ -330,7 +344,9 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                     _write_elite(run_dir, ga.best_genome, ga.best_fitness, ga.best_generation)
                 history = np.vstack([history, row])
                 elapsed = row[5]
-                save_checkpoint(run_dir, Checkpoint(ga.state_dict(), history, elapsed))
+                save_checkpoint(run_dir, Checkpoint(ga.state_dict(), history, elapsed,
+                                                    None if lights is None else
+                                                    lights.state_dict()))
                 t3 = time.perf_counter()
                 eval_time += t2 - t1
                 total_time += t3 - t0

@@ -49,6 +49,9 @@ class Settings:
     ga: GASettings = field(default_factory=GASettings)
     run: RunOptions = field(default_factory=RunOptions)
 
+    def __post_init__(self) -> None:
+        self.episode  # noqa: B018  (checks what involves several sections, e.g. lights)
+
     @property
     def episode(self) -> EpisodeSettings:
         return EpisodeSettings(self.water, self.physics, self.creature, self.brain, self.task)

@@ -41,6 +41,13 @@ class TaskSettings:
     light: tuple[float, float, float] = (5.5, 5.0, 0.0)  # m
     steps: int = 900  # control steps per episode (15 s at 1/60 s)
     bottom_contact: bool = False  # the creature collides with the bottom (costs 2x per step)
+    # training over many lights (docs/phototaxis.md): K = n_lights drawn lights (0: the single
+    # task.light), or a fixed list; their distribution (also the held-out test's)
+    n_lights: int = 0
+    light_distance_m: tuple[float, float] = (2.0, 4.0)  # m from the start, uniform
+    light_elevation_deg: float = 30.0  # uniform in angle within +-this
+    resample_lights: bool = False  # draw the K lights anew every generation
+    lights: tuple[tuple[float, float, float], ...] | None = None  # a fixed list instead
 
     def __post_init__(self) -> None:
         if not isinstance(self.bottom_contact, bool):
@@ -50,6 +57,44 @@ class TaskSettings:
         object.__setattr__(self, "light", _vec3(self.light, "task.light"))
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
             raise ValueError(f"task.steps must be an integer >= 1, got {self.steps!r}")
+        n = self.n_lights
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 1024:
+            raise ValueError(f"task.n_lights must be an integer in [0, 1024] (0: the single "
+                             f"task.light), got {n!r}")
+        try:
+            lo, hi = (float(v) for v in self.light_distance_m)
+        except (TypeError, ValueError):
+            lo = hi = math.nan
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+            raise ValueError(f"task.light_distance_m must be [lo, hi] with 0 < lo <= hi (m), "
+                             f"got {self.light_distance_m!r}")
+        object.__setattr__(self, "light_distance_m", (lo, hi))
+        el = self.light_elevation_deg
+        if isinstance(el, bool) or not isinstance(el, int | float) or not 0 <= el <= 90:
+            raise ValueError(f"task.light_elevation_deg must be a number in [0, 90], got {el!r}")
+        object.__setattr__(self, "light_elevation_deg", float(el))
+        if not isinstance(self.resample_lights, bool):
+            raise ValueError(f"task.resample_lights must be true or false, got "
+                             f"{self.resample_lights!r}")
+        if self.n_lights and self.start[1] - hi * math.sin(math.radians(el)) <= 0:
+            raise ValueError(f"task.light_distance_m and task.light_elevation_deg put lights at "
+                             f"or below the bottom (y <= 0) from the start {self.start}")
+        if self.lights is not None:
+            if self.n_lights:
+                raise ValueError("task.lights and task.n_lights exclude each other; give one")
+            if not self.lights:
+                raise ValueError("task.lights must list at least one light [x, y, z] (m)")
+            lights = tuple(_vec3(v, f"task.lights[{i}]") for i, v in enumerate(self.lights))
+            for i, v in enumerate(lights):
+                if v[1] <= 0:
+                    raise ValueError(f"task.lights[{i}] = {list(v)} is at or below the bottom "
+                                     "(y <= 0)")
+            object.__setattr__(self, "lights", lights)
+
+    @property
+    def multi_light(self) -> bool:
+        """Trained over several lights (n_lights or lights), not the single task.light."""
+        return bool(self.n_lights) or self.lights is not None
 
 
 @dataclass(frozen=True)
@@ -63,6 +108,10 @@ class EpisodeSettings:
     task: TaskSettings = field(default_factory=TaskSettings)
 
     def __post_init__(self) -> None:
+        for i, v in enumerate(self.task.lights or ()):
+            if math.dist(v, self.task.start) < self.creature.length:
+                raise ValueError(f"task.lights[{i}] = {list(v)} is inside the creature (within "
+                                 f"its body length, {self.creature.length:.2f} m, of the start)")
         # a creature that declares its own substeps overrides physics.substeps
         own = getattr(self.creature, "substeps", None)
         if own is not None and own != self.physics.substeps:
