@@ -122,8 +122,12 @@ def test_same_seed_same_history_across_reruns_and_threads(tmp_path):
     assert not np.array_equal(columns(tmp_path / "a"), columns(tmp_path / "c"))
 
 
-def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_path):
+@pytest.mark.parametrize("lights", ["", "[task]\nn_lights = 2\nresample_lights = true\n"],
+                         ids=["one_light", "resampled_lights"])
+def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_path, lights):
     cfg = small_config(tmp_path, steps=120, generations=120)
+    if lights:  # the lights' own random stream, drawn anew every generation, survives kill -9
+        cfg.write_text(cfg.read_text().replace("[task]\n", lights))
     aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ref", "--quiet")
     run = tmp_path / "run"
     rng = np.random.default_rng(0)
