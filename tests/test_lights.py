@@ -186,6 +186,10 @@ def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
     assert not np.array_equal(first, second)
     d = np.linalg.norm(first - np.array(settings.task.start), axis=1)
     assert np.all((d >= 2.0) & (d <= 4.0))
+    # the GA's stream is untouched: the same first population with one light or many
+    from aquaevo.run import make_ga
+
+    np.testing.assert_array_equal(make_ga(settings).ask(), make_ga(_small()).ask())
     # fixed lights stay the same
     tl = TrainingLights(_small(n_lights=3).task, 5)
     assert np.array_equal(tl.for_generation().copy(), tl.for_generation())
