@@ -205,6 +205,7 @@ def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
                                     "creature"),
     ({"n_lights": 4, "light_distance_m": [2.0, 40.0]}, "at or below the bottom"),
     ({"n_lights": -1}, "task.n_lights must be an integer in \\[0, 1024\\]"),
+    ({"n_lights": 2, "light_distance_m": [0.5, 3.0]}, "puts lights inside the creature"),
 ])
 def test_bad_light_settings_name_the_key(task, message, tmp_path):
     import tomli_w

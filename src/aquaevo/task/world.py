@@ -108,6 +108,10 @@ class EpisodeSettings:
     task: TaskSettings = field(default_factory=TaskSettings)
 
     def __post_init__(self) -> None:
+        if self.task.n_lights and self.task.light_distance_m[0] < self.creature.length:
+            raise ValueError(f"task.light_distance_m = {list(self.task.light_distance_m)} puts "
+                             f"lights inside the creature (its body length is "
+                             f"{self.creature.length:.2f} m); start the range beyond it")
         for i, v in enumerate(self.task.lights or ()):
             if math.dist(v, self.task.start) < self.creature.length:
                 raise ValueError(f"task.lights[{i}] = {list(v)} is inside the creature (within "
