@@ -42,6 +42,26 @@ def check_substeps(value, limit: int = 64) -> None:
                          f"run's physics.substeps), got {value!r}")
 
 
+def check_boxes(segments, lo: int, kind: str) -> tuple[tuple[float, float, float], ...]:
+    """``creature.segments``: lo to MAX_SERVOS + 1 boxes of three positive lengths (m)."""
+    hi = MAX_SERVOS + 1
+    if not lo <= len(segments) <= hi:
+        raise ValueError(f"creature.segments must list {lo} to {hi} boxes for a {kind}, got "
+                         f"{len(segments)}")
+    for i, seg in enumerate(segments):
+        if len(seg) != 3 or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                    and v > 0 for v in seg):
+            raise ValueError(f"creature.segments[{i}] must be three positive lengths (m), got "
+                             f"{seg!r}")
+    return tuple(tuple(float(v) for v in s) for s in segments)
+
+
+def check_ballast(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
+        raise ValueError(f"creature.ballast must be a number in [0, 1), got {value!r}")
+    return float(value)
+
+
 class BodyPlan:
     """Mixin of the creature dataclasses (see the module docstring)."""
 
@@ -83,6 +103,31 @@ class BodyPlan:
     @property
     def n_actuators(self) -> int:
         return len(self.actuator_names)
+
+
+class SegmentChain(BodyPlan):
+    """A head-to-tail chain: bodies seg0.. (head first), servos m1.. on hinges j1.., the two eyes
+    ``eye_left`` and ``eye_right`` on the head, a ``tip`` site on the tail."""
+
+    @property
+    def n_segments(self) -> int:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def body_names(self) -> list[str]:
+        return [f"seg{i}" for i in range(self.n_segments)]
+
+    @property
+    def actuator_names(self) -> list[str]:
+        return [f"m{i}" for i in range(1, self.n_segments)]
+
+    @property
+    def sensor_names(self) -> list[str]:
+        return ["eye_left", "eye_right"]
+
+    def add_servos(self, spec: mujoco.MjSpec) -> None:
+        add_servos(spec, [f"j{i}" for i in range(1, self.n_segments)], self.actuator_names,
+                   time_constant=self.motor_time_constant, torque=self.motor_torque)
 
 
 def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:

@@ -13,16 +13,16 @@ import mujoco
 from aquaevo.creature.base import (
     MAX_SERVOS,
     WATER_DENSITY,
-    BodyPlan,
+    SegmentChain,
     add_chain,
-    add_servos,
+    check_ballast,
     check_substeps,
     positive,
 )
 
 
 @dataclass(frozen=True)
-class EelDesign(BodyPlan):
+class EelDesign(SegmentChain):
     kind: ClassVar[str] = "eel"
     segments: int = 6  # boxes, head first (segments - 1 hinges)
     body_length: float = 1.0  # m, head to tail tip, split equally among the segments
@@ -54,9 +54,7 @@ class EelDesign(BodyPlan):
             if getattr(self, name) > 90:
                 raise ValueError(f"creature.{name} must be in (0, 90] degrees, got "
                                  f"{getattr(self, name)!r}")
-        b = self.ballast
-        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
-            raise ValueError(f"creature.ballast must be a number in [0, 1), got {b!r}")
+        object.__setattr__(self, "ballast", check_ballast(self.ballast))
         check_substeps(self.substeps)
 
     @property
@@ -64,6 +62,10 @@ class EelDesign(BodyPlan):
         n, seg = self.segments, self.body_length / self.segments
         return [(seg, self.height + (self.tail_height - self.height) * i / (n - 1),
                  self.width + (self.tail_width - self.width) * i / (n - 1)) for i in range(n)]
+
+    @property
+    def n_segments(self) -> int:
+        return self.segments
 
     @property
     def ranges(self) -> list[float]:
@@ -76,17 +78,8 @@ class EelDesign(BodyPlan):
     def length(self) -> float:
         return self.body_length
 
-    @property
-    def body_names(self) -> list[str]:
-        return [f"seg{i}" for i in range(self.segments)]
 
-    @property
-    def actuator_names(self) -> list[str]:
-        return [f"m{i}" for i in range(1, self.segments)]
 
-    @property
-    def sensor_names(self) -> list[str]:
-        return ["eye_left", "eye_right"]
 
     def build(self, spec: mujoco.MjSpec, start) -> None:
         seg = self.body_length / self.segments
@@ -94,5 +87,4 @@ class EelDesign(BodyPlan):
                   ranges=self.ranges, density=self.density,
                   ballast=self.ballast, eye_radius=self.eye_radius, eye_forward=0.3 * seg,
                   eye_up=self.height / 4, colour=(0.45, 0.45, 0.3))
-        add_servos(spec, [f"j{i}" for i in range(1, self.segments)], self.actuator_names,
-                   time_constant=self.motor_time_constant, torque=self.motor_torque)
+        self.add_servos(spec)

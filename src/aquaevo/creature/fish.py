@@ -12,18 +12,18 @@ from typing import ClassVar
 import mujoco
 
 from aquaevo.creature.base import (
-    MAX_SERVOS,
     WATER_DENSITY,
-    BodyPlan,
+    SegmentChain,
     add_chain,
-    add_servos,
+    check_ballast,
+    check_boxes,
     check_substeps,
     positive,
 )
 
 
 @dataclass(frozen=True)
-class FishDesign(BodyPlan):
+class FishDesign(SegmentChain):
     kind: ClassVar[str] = "fish"
     # (length along x, height along y, width along z) of each box, m: fore-body, rear body,
     # peduncle, caudal fin
@@ -44,15 +44,7 @@ class FishDesign(BodyPlan):
     substeps: int | None = 3
 
     def __post_init__(self) -> None:
-        if not 3 <= len(self.segments) <= MAX_SERVOS + 1:
-            raise ValueError(f"creature.segments must list 3 to {MAX_SERVOS + 1} boxes for a "
-                             f"fish, got {len(self.segments)}")
-        for i, seg in enumerate(self.segments):
-            if len(seg) != 3 or not all(isinstance(v, int | float) and v > 0 for v in seg):
-                raise ValueError(f"creature.segments[{i}] must be three positive lengths (m), got "
-                                 f"{seg!r}")
-        object.__setattr__(self, "segments", tuple(tuple(float(v) for v in s)
-                                                   for s in self.segments))
+        object.__setattr__(self, "segments", check_boxes(self.segments, 3, "fish"))
         ranges = tuple(self.joint_range)
         if len(ranges) != len(self.segments) - 1 or not all(
                 isinstance(v, int | float) and 0 < v <= 90 for v in ranges):
@@ -61,31 +53,23 @@ class FishDesign(BodyPlan):
         object.__setattr__(self, "joint_range", tuple(float(v) for v in ranges))
         for name in ("eye_radius", "density", "motor_time_constant", "motor_torque"):
             object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
-        b = self.ballast
-        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
-            raise ValueError(f"creature.ballast must be a number in [0, 1), got {b!r}")
+        object.__setattr__(self, "ballast", check_ballast(self.ballast))
         check_substeps(self.substeps)
+
+    @property
+    def n_segments(self) -> int:
+        return len(self.segments)
 
     @property
     def length(self) -> float:
         return sum(s[0] for s in self.segments)
 
-    @property
-    def body_names(self) -> list[str]:
-        return [f"seg{i}" for i in range(len(self.segments))]
 
-    @property
-    def actuator_names(self) -> list[str]:
-        return [f"m{i}" for i in range(1, len(self.segments))]
 
-    @property
-    def sensor_names(self) -> list[str]:
-        return ["eye_left", "eye_right"]
 
     def build(self, spec: mujoco.MjSpec, start) -> None:
         head = self.segments[0]
         add_chain(spec, start, self.segments, axis=(0, 1, 0), ranges=self.joint_range,
                   density=self.density, ballast=self.ballast, eye_radius=self.eye_radius,
                   eye_forward=0.35 * head[0], eye_up=head[1] / 6, colour=(0.4, 0.55, 0.7))
-        add_servos(spec, [f"j{i}" for i in range(1, len(self.segments))], self.actuator_names,
-                   time_constant=self.motor_time_constant, torque=self.motor_torque)
+        self.add_servos(spec)

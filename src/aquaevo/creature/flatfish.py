@@ -18,18 +18,18 @@ import mujoco
 
 from aquaevo.creature.base import (
     WATER_DENSITY,
-    BodyPlan,
+    SegmentChain,
     add_box,
     add_eyes,
     add_hinge,
-    add_servos,
+    check_boxes,
     check_substeps,
     positive,
 )
 
 
 @dataclass(frozen=True)
-class FlatfishDesign(BodyPlan):
+class FlatfishDesign(SegmentChain):
     kind: ClassVar[str] = "flatfish"
     # (length along x, thickness along y, width along z) of each box, m, head first
     segments: tuple[tuple[float, float, float], ...] = (
@@ -48,17 +48,7 @@ class FlatfishDesign(BodyPlan):
     substeps: int | None = None  # physics steps per control step; None: physics.substeps
 
     def __post_init__(self) -> None:
-        if len(self.segments) < 2:
-            raise ValueError("creature.segments must list at least two boxes")
-        if len(self.segments) > 17:
-            raise ValueError(f"creature.segments must list at most 17 boxes (16 servos), got "
-                             f"{len(self.segments)}")
-        for i, seg in enumerate(self.segments):
-            if len(seg) != 3 or not all(isinstance(v, int | float) and v > 0 for v in seg):
-                raise ValueError(f"creature.segments[{i}] must be three positive lengths (m), got "
-                                 f"{seg!r}")
-        object.__setattr__(self, "segments", tuple(tuple(float(v) for v in s)
-                                                   for s in self.segments))
+        object.__setattr__(self, "segments", check_boxes(self.segments, 2, "flatfish"))
         for name in ("eye_radius", "eye_spacing", "density", "joint_range",
                      "motor_time_constant", "motor_torque"):
             positive("creature", name, getattr(self, name))
@@ -68,20 +58,15 @@ class FlatfishDesign(BodyPlan):
         check_substeps(self.substeps)
 
     @property
+    def n_segments(self) -> int:
+        return len(self.segments)
+
+    @property
     def length(self) -> float:
         return sum(s[0] for s in self.segments)
 
-    @property
-    def sensor_names(self) -> list[str]:
-        return ["eye_left", "eye_right"]
 
-    @property
-    def body_names(self) -> list[str]:
-        return [f"seg{i}" for i in range(len(self.segments))]
 
-    @property
-    def actuator_names(self) -> list[str]:
-        return [f"m{i}" for i in range(1, len(self.segments))]
 
     def build(self, spec: mujoco.MjSpec, start) -> None:
         add_flatfish(spec, self, start)
@@ -109,5 +94,4 @@ def add_flatfish(spec: mujoco.MjSpec, design: FlatfishDesign, start=(0.0, 5.0, 0
                             for side in (-1, 1)], design.eye_radius, design.density)
         parent = body
     parent.add_site(name="tip", pos=[-design.segments[-1][0] / 2, 0, 0], size=[0.01, 0, 0])
-    add_servos(spec, [f"j{i}" for i in range(1, len(design.segments))], design.actuator_names,
-               time_constant=design.motor_time_constant, torque=design.motor_torque)
+    design.add_servos(spec)
