@@ -139,7 +139,7 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     world = build_world(settings)
     rec = record(genome, world=world)
     light = np.array(settings.task.light)
-    dist = np.linalg.norm(rec.sensor_pos - light, axis=2).mean(axis=1)
+    dist = rec.light_distance(light)
     duration = settings.task.steps * settings.physics.control_dt
     conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)

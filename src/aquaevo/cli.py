@@ -88,12 +88,9 @@ def _evolve(args: argparse.Namespace) -> int:
                 while run_dir.exists():
                     run_dir = Path("runs") / f"{stamp}-seed{settings.run.seed}-{k}"
                     k += 1
-            from aquaevo.run import creature_warnings
-
-            for line in creature_warnings(settings):
-                print(line, file=sys.stderr)
             summary = evolve(settings, run_dir, threads=args.threads, force=args.force,
-                             progress=not args.quiet)
+                             progress=not args.quiet,
+                             warn=lambda line: print(line, file=sys.stderr))
     except (RunError, ValueError) as err:
         print(f"aquaevo evolve: error: {err}", file=sys.stderr)
         return 2
@@ -178,12 +175,12 @@ class _Refused(Exception):
 
 
 def _run_elite(command: str, run_dir):
-    """(episode settings, elite genome, its info) of a run directory, or _Refused."""
+    """(the run's settings, elite genome, its info) of a run directory, or _Refused."""
     from aquaevo.run import RunError, load_elite, saved_settings
 
     try:
-        settings = saved_settings(run_dir).episode
-        genome, info = load_elite(run_dir, settings.layout.size)
+        settings = saved_settings(run_dir)
+        genome, info = load_elite(run_dir, settings.episode.layout.size)
     except (RunError, ValueError) as err:
         print(f"aquaevo {command}: error: {err}", file=sys.stderr)
         raise _Refused from None
@@ -199,13 +196,13 @@ def _report(args: argparse.Namespace) -> int:
     from aquaevo.task.world import build_world
 
     run_dir = Path(args.dir)
-    settings, genome, info = _run_elite("report", run_dir)
-    world = build_world(settings)
+    run, genome, info = _run_elite("report", run_dir)
+    world = build_world(run.episode)
     rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
     if not (run_dir / "replay.html").exists():
         write_replay_html(run_dir / "replay.html", replay_data(
             rec, world, title=f"{run_dir.name}: elite of generation {info.get('generation')}"))
-    path = write_report(run_dir, world, rec, genome, info)
+    path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed)
     print(f"report: {path}")
     return 0
 
@@ -216,7 +213,8 @@ def _analyze(args: argparse.Namespace) -> int:
 
     from aquaevo.analysis import analyze, format_analysis
 
-    settings, genome, _ = _run_elite("analyze", Path(args.dir))
+    run, genome, _ = _run_elite("analyze", Path(args.dir))
+    settings = run.episode
     if args.light is not None:
         settings = replace(settings, task=replace(settings.task, light=args.light))
     result = analyze(genome, settings)
@@ -228,12 +226,11 @@ def _phototaxis(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.phototaxis import format_phototaxis, phototaxis
-    from aquaevo.run import saved_settings
 
-    run_dir = Path(args.dir)
-    settings, genome, _ = _run_elite("phototaxis", run_dir)
-    run_seed = saved_settings(run_dir).run.seed
-    doc = phototaxis(genome, settings, run_seed=run_seed, n_lights=args.n_lights, seed=args.seed)
+    run, genome, _ = _run_elite("phototaxis", Path(args.dir))
+    settings = run.episode
+    doc = phototaxis(genome, settings, run_seed=run.run.seed, n_lights=args.n_lights,
+                     seed=args.seed)
     print(json.dumps(doc, indent=2) if args.json else format_phototaxis(doc, settings.task.start))
     return 0
 

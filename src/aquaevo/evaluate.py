@@ -65,6 +65,7 @@ class Evaluator:
         self.threads = threads or os.cpu_count() or 1
         self._batch: mj_batch.Batch | None = None
         self._cache: dict[bytes, float] = {}  # genome bytes -> fitness, of the last call only
+        self._cache_lights: bytes | None = None  # the lights the cache holds (None: task.light)
         self._slices = state_slices(self.settings.creature.n_actuators)
         self._light_mocap = light_mocap(self.world.model)
 
@@ -113,19 +114,27 @@ class Evaluator:
     def evaluate(self, genomes: np.ndarray, *, reuse: bool = True) -> Evaluation:
         """Fitness (P,) of genomes (P, n) float64. With ``reuse``, a genome identical to one of
         the previous call keeps its fitness (evaluation is deterministic) and is not simulated."""
-        genomes = check_genomes(genomes, self.genome_size)
+        return self._reusing(check_genomes(genomes, self.genome_size), None, reuse,
+                             self._simulate)
+
+    def _reusing(self, genomes: np.ndarray, lights: bytes | None, reuse: bool,
+                 simulate) -> Evaluation:
+        """``simulate(genomes) -> (fitness, diverged)`` on the genomes not known from the previous
+        call on the same lights; the cache then holds this call's population (bounded)."""
+        if lights != self._cache_lights:
+            self._cache, self._cache_lights = {}, lights
         keys = [g.tobytes() for g in genomes]
         known = np.array([reuse and k in self._cache for k in keys], bool)
         fitness = np.empty(len(genomes))
         diverged = np.zeros(len(genomes), bool)
         todo = np.flatnonzero(~known)
         if len(todo):
-            f, dv = self._simulate(genomes[todo])
+            f, dv = simulate(genomes[todo])
             fitness[todo], diverged[todo] = f, dv
         for i in np.flatnonzero(known):
             fitness[i] = self._cache[keys[i]]
             diverged[i] = not np.isfinite(fitness[i])
-        self._cache = dict(zip(keys, fitness.tolist(), strict=True))  # bounded: one population
+        self._cache = dict(zip(keys, fitness.tolist(), strict=True))
         return Evaluation(fitness, diverged, known)
 
 
@@ -137,31 +146,19 @@ class Evaluator:
         same lights keeps its fitness."""
         from aquaevo.task.lights import motionless_genome
 
-        genomes = check_genomes(genomes, self.genome_size)
         lights = np.asarray(lights, dtype=np.float64)
-        key = lights.tobytes()
-        if key != getattr(self, "_multi_key", None):
-            self._multi_cache: dict[bytes, float] = {}
-            self._multi_key = key
-        keys = [g.tobytes() for g in genomes]
-        known = np.array([reuse and k in self._multi_cache for k in keys], bool)
-        fitness = np.empty(len(genomes))
-        todo = np.flatnonzero(~known)
-        if len(todo):
-            batch = genomes[todo]
-            if len(lights) > 1:
-                batch = np.vstack([batch, motionless_genome(self.world.layout)[None]])
-            f, dv = self.evaluate_lights(batch, lights)
-            if len(lights) > 1:
-                f = np.mean(f[:-1] / f[-1][None, :], axis=1)
-                dv = dv[:-1].any(axis=1)
-            else:
-                f, dv = f[:, 0], dv[:, 0]
-            fitness[todo] = np.where(dv, np.inf, f)
-        for i in np.flatnonzero(known):
-            fitness[i] = self._multi_cache[keys[i]]
-        self._multi_cache = dict(zip(keys, fitness.tolist(), strict=True))
-        return Evaluation(fitness, ~np.isfinite(fitness), known)
+
+        def simulate(batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            if len(lights) == 1:
+                f, dv = self.evaluate_lights(batch, lights)
+                return np.where(dv[:, 0], np.inf, f[:, 0]), dv[:, 0]
+            f, dv = self.evaluate_lights(
+                np.vstack([batch, motionless_genome(self.world.layout)[None]]), lights)
+            dv = dv[:-1].any(axis=1)
+            return np.where(dv, np.inf, np.mean(f[:-1] / f[-1][None, :], axis=1)), dv
+
+        return self._reusing(check_genomes(genomes, self.genome_size), lights.tobytes(), reuse,
+                             simulate)
 
     def evaluate_lights(self, genomes: np.ndarray, lights) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (4) of every genome (P, n) with every light (K, 3), m: fitness and diverged, each
@@ -225,6 +222,11 @@ class Recording:
     positive_work: np.ndarray  # (T,) J, sum over physics steps so far of max(0, servo power) dt
     mass: float  # kg, the creature's
     water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
+
+    def light_distance(self, light) -> np.ndarray:
+        """(T,) m: the mean distance of the sensors to ``light``, at every control step (what
+        ``aquaevo analyze`` calls the distance to the light)."""
+        return np.linalg.norm(self.sensor_pos - np.asarray(light, dtype=float), axis=2).mean(axis=1)
 
 
 def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,

@@ -35,7 +35,7 @@ def light_distances(genome: np.ndarray, settings: EpisodeSettings, lights) -> li
     out = []
     for light in np.asarray(lights, dtype=float):
         rec = record(genome, world=world, light=light)
-        dist = np.linalg.norm(rec.sensor_pos - light, axis=2).mean(axis=1)
+        dist = rec.light_distance(light)
         closest = float(dist.min()) if not rec.diverged else math.inf
         out.append({"position": [float(v) for v in light], "closest_m": closest,
                     "final_m": float(dist[-1]) if not rec.diverged else math.inf,

@@ -134,7 +134,9 @@ def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
 
 
 def write_report(run_dir: Path, world: World, recording: Recording, genome: np.ndarray,
-                 elite_info: dict) -> Path:
+                 elite_info: dict, *, run_seed: int) -> Path:
+    """``report.html`` and its figures; ``run_seed`` (the run's seed) picks the held-out
+    lights."""
     figures = run_dir / "figures"
     figures.mkdir(exist_ok=True)
     history = read_history(run_dir)
@@ -145,14 +147,13 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
         plt.close(fig)
     plot_snapshots(world, genome, figures / "snapshots.png")
     from aquaevo.phototaxis import phototaxis
-    from aquaevo.run import saved_settings
 
-    held_out = phototaxis(genome, world.settings, run_seed=saved_settings(run_dir).run.seed)
+    held_out = phototaxis(genome, world.settings, run_seed=run_seed)
     plt.close(plot_held_out_lights(held_out, world.settings.task.start,
                                    figures / "phototaxis.png"))
 
     light = np.array(world.settings.task.light)
-    dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)
+    dist = recording.light_distance(light)
     conv = timestep_convergence(genome, world.settings)
     generations = int(history[-1, 0]) + 1 if len(history) else 0
     total = world.settings  # episode settings

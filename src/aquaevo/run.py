@@ -280,9 +280,11 @@ class Progress:
 
 
 def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | None = None,
-           resume: bool = False, force: bool = False, progress: bool = True) -> dict:
+           resume: bool = False, force: bool = False, progress: bool = True,
+           warn=None) -> dict:
     """Run (or resume) the experiment in ``run_dir``; returns a summary. With ``resume``,
-    ``settings`` may be None (the run's own) or must equal the run's."""
+    ``settings`` may be None (the run's own) or must equal the run's. The creature's warnings
+    (``creature_warnings``) go to run.log and, before the first generation, to ``warn``."""
     run_dir = Path(run_dir)
     if resume:
         saved = saved_settings(run_dir)
@@ -296,6 +298,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     log = RunLog(run_dir / LOG)
     for line in creature_warnings(settings):
         log(line)
+        if warn is not None:
+            warn(line)
     generations = settings.run.generations
     ga = make_ga(settings)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light

@@ -47,7 +47,7 @@ MIN_WINDOW_S = 1.0  # s: a shorter steady window gives no measure
 def steady_window(rec: Recording, light: np.ndarray, length: float, start_s: float = STEADY_START_S
                   ) -> tuple[int, int]:
     """Control-step indices [i0, i1] of the steady window."""
-    dist = np.linalg.norm(rec.sensor_pos - light, axis=2).mean(axis=1)
+    dist = rec.light_distance(light)
     i0 = int(np.searchsorted(rec.time, start_s - 1e-9))
     near = np.flatnonzero(dist[i0:] <= length)
     i1 = i0 + int(near[0]) if len(near) else len(rec.time) - 1

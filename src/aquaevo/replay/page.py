@@ -46,7 +46,7 @@ def replay_data(recording: Recording, world: World, *, title: str = "") -> dict:
             geoms.append(geom)
         bodies.append({"name": name, "geoms": geoms})
     light = np.array(world.settings.task.light)
-    dist = np.linalg.norm(recording.sensor_pos - light, axis=2).mean(axis=1)
+    dist = recording.light_distance(light)
     frames = {"time": _round(recording.time, 4), "pos": _round(recording.body_pos),
               "quat": _round(recording.body_quat), "dist": _round(dist, 4)}
     force_scale = 0.0
