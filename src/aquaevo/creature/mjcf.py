@@ -23,7 +23,7 @@ import hashlib
 import math
 import shutil
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -310,6 +310,4 @@ class MjcfCreature(BodyPlan):
             dest = run_dir / MESH_FOLDER / name
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src, dest)
-        import dataclasses
-
-        return dataclasses.replace(self, path=str(target))
+        return replace(self, path=str(target))
