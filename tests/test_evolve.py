@@ -47,7 +47,7 @@ def aquaevo(*args, check=True, **kw):
 
 def columns(run_dir):
     """The deterministic columns of the history (all but elapsed_s)."""
-    return read_history(Path(run_dir))[:, :5]
+    return np.delete(read_history(Path(run_dir)), 5, axis=1)
 
 
 def test_run_directory_contract(tmp_path):
@@ -60,6 +60,8 @@ def test_run_directory_contract(tmp_path):
     assert lines[0] == HEADER and len(lines) == 1 + 6
     h = read_history(run)
     assert h[:, 0].tolist() == list(range(6))
+    # evaluations: all 8 at first, then the 2 elites' fitness is reused: 6 new a generation
+    assert h[:, 6].tolist() == [8 + 6 * g for g in range(6)]
     assert np.all(np.diff(h[:, 1]) <= 0)  # elitism: the best never gets worse
     assert np.all(h[:, 1] <= h[:, 2]) and np.all(h[:, 2] <= h[:, 3])
     with np.load(run / "elite.npz") as z:
@@ -122,11 +124,15 @@ def test_same_seed_same_history_across_reruns_and_threads(tmp_path):
     assert not np.array_equal(columns(tmp_path / "a"), columns(tmp_path / "c"))
 
 
-@pytest.mark.parametrize("lights", ["", "[task]\nn_lights = 2\nresample_lights = true\n"],
-                         ids=["one_light", "resampled_lights"])
+@pytest.mark.parametrize("lights", [
+    "", "[task]\nn_lights = 2\nresample_lights = true\n",
+    '[optimizer]\nkind = "sep-cmaes"\n[cmaes]\npopulation = 8\nrestarts = 1\n[task]\n',
+    '[optimizer]\nkind = "nevergrad"\n[nevergrad]\npopulation = 8\n[task]\n'],
+    ids=["one_light", "resampled_lights", "sep_cmaes", "nevergrad_de"])
 def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_path, lights):
     cfg = small_config(tmp_path, steps=120, generations=120)
-    if lights:  # the lights' own random stream, drawn anew every generation, survives kill -9
+    if lights:  # the lights' own random stream, drawn anew every generation, survives kill -9;
+        # so does every optimizer's state
         cfg.write_text(cfg.read_text().replace("[task]\n", lights))
     aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ref", "--quiet")
     run = tmp_path / "run"
@@ -219,6 +225,17 @@ def test_out_directory_with_a_run_is_refused_unless_force_and_settings_must_matc
         ("[run]\nseed = 1.5\n", "run.seed must be an integer"),
         ("[ga]\ncrossover_rate = 2\n", "ga.crossover_rate must be a probability in"),
         ("not toml at all [", "is not valid TOML"),
+        ('[optimizer]\nkind = "pso"\n', "optimizer.kind must be one of ga, cmaes, sep-cmaes, "
+                                         "nevergrad, got 'pso'"),
+        ('[optimizer]\nkind = "nevergrad"\n[nevergrad]\noptimizer = "TwoPointDE"\n',
+         "nevergrad.optimizer 'TwoPointDE' is not in nevergrad's registry; did you mean "
+         "TwoPointsDE"),
+        ('[optimizer]\nkind = "nevergrad"\n[nevergrad]\noptimizer = "BO"\n',
+         "'BO' is sequential .*: nevergrad.population must be 1, got 30"),
+        ("[cmaes]\npopulation = 1\n", "cmaes.population must be an integer >= 2"),
+        ("[cmaes]\nsigma0 = -0.1\n", "cmaes.sigma0 must be a finite number > 0"),
+        ('[optimizer]\nkind = "cmaes"\n[creature]\nkind = "eel"\n',
+         "this genome has 4563 genes, more than its limit of 2500: use kind = \"sep-cmaes\""),
     ],
 )
 def test_bad_config_gets_one_clear_error(tmp_path, extra, message):
@@ -239,6 +256,8 @@ def test_bad_config_gets_one_clear_error(tmp_path, extra, message):
     [
         (["--population", "6"], r"ga.population \(6\) must be at least ga.elite \+ ga.random"),
         (["--steps", "0"], "expected a whole number >= 1"),
+        (["--optimizer", "cma"], "argument --optimizer: invalid choice: 'cma'"),
+        (["--optimizer", "cmaes", "--population", "1"], "cmaes.population must be an integer"),
         (["--threads", "-2"], "expected a whole number >= 1"),
     ],
 )
@@ -247,3 +266,45 @@ def test_impossible_flags_are_refused(tmp_path, flags, message):
 
     out = aquaevo("evolve", "--out", tmp_path / "r", *flags, check=False)
     assert out.returncode == 2 and re.search(message, out.stderr), out.stderr
+
+
+def test_population_flag_sets_the_chosen_optimizers_and_every_creature_runs_with_cma(tmp_path):
+    """--population goes to the chosen kind's section; sep-CMA-ES with an eel on two fixed lights:
+    each generation is P genomes and the motionless reference on 2 lights (CMA never repeats a
+    genome, so nothing is reused)."""
+    cfg = tmp_path / "eel.toml"
+    cfg.write_text('[creature]\nkind = "eel"\n[task]\nsteps = 20\nn_lights = 2\n'
+                   "[run]\ngenerations = 3\n")
+    run = tmp_path / "r"
+    out = aquaevo("evolve", "--config", cfg, "--optimizer", "sep-cmaes", "--population", 5,
+                  "--out", run)
+    config = (run / "config.toml").read_text()
+    assert 'kind = "sep-cmaes"' in config and "[cmaes]\nsigma0 = 0.5\npopulation = 5" in config
+    assert "population = 20" in config  # [ga] untouched
+    h = read_history(run)
+    assert h[:, 6].tolist() == [2 * 6 * (g + 1) for g in range(3)]
+    assert "sep-cmaes: generation 3/3  evaluations 36" in out.stdout  # the progress names both
+    assert "(36 evaluations)" in out.stdout
+
+
+def test_a_checkpoint_from_before_the_evaluations_column_is_refused_in_one_line(tmp_path):
+    import json
+
+    cfg = small_config(tmp_path, generations=2)
+    run = tmp_path / "r"
+    aquaevo("evolve", "--config", cfg, "--out", run, "--quiet")
+    cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 4"))
+    text = (run / "config.toml").read_text().replace("generations = 2", "generations = 4")
+    (run / "config.toml").write_text(text)
+    with np.load(run / CHECKPOINT) as z:  # the format of the runs before
+        meta = json.loads(str(z["meta"]))
+        old = {"population": z["opt.population"], "best_genome": z["opt.best_genome"],
+               "history": z["history"][:, :6],
+               "meta": np.array(json.dumps({"ga": meta["state"], "elapsed": 1.0,
+                                            "format": 1}))}
+    for name in (CHECKPOINT, PREVIOUS):
+        np.savez(run / name, **old)
+    out = aquaevo("evolve", "--resume", run, check=False)
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "checkpoint format 1" in out.stderr and "cannot be resumed" in out.stderr
+    assert read_history(run).shape == (2, 7)  # nothing lost; the report still reads the run

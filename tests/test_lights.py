@@ -171,11 +171,15 @@ def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
     cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 3"))
     evolve(None, tmp_path / "part", resume=True, threads=2, progress=False)
 
-    def rows(run):
-        return [r.rsplit(",", 1)[0] for r in (tmp_path / run / "history.csv").read_text()
-                .splitlines()]
+    def rows(run):  # all but elapsed_s
+        return [r.split(",")[:5] + r.split(",")[6:] for r in
+                (tmp_path / run / "history.csv").read_text().splitlines()]
 
     assert rows("part") == rows("whole")
+    # evaluations: resampled lights reuse nothing; each generation is P genomes and the
+    # motionless reference, on 3 lights each
+    p = settings.ga.population
+    assert [int(r[-1]) for r in rows("whole")[1:]] == [3 * (p + 1) * (g + 1) for g in range(3)]
     ck = load_checkpoint(tmp_path / "whole" / "checkpoint.npz")
     assert len(ck.lights["current"]) == 3
     # the lights are drawn anew each generation, from the distribution, off the run's seed

@@ -110,7 +110,9 @@ def test_report_works_on_a_run_in_progress(run_dir, tmp_path):
     (partial / "replay.html").unlink()
     aquaevo("report", partial)
     assert (partial / "replay.html").exists()
-    assert "<th>generations done</th><td>1</td>" in (partial / "report.html").read_text()
+    page = (partial / "report.html").read_text()
+    assert "<th>generations done</th><td>1 (" in page and " evaluations: episodes" in page
+    assert "<th>optimizer</th><td>ga</td>" in page
 
 
 @pytest.mark.skipif(chromium_path() is None,

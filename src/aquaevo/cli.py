@@ -36,18 +36,28 @@ def _evolve(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
+    from aquaevo.optim.base import SECTION
     from aquaevo.run import RunError, evolve, saved_settings
     from aquaevo.settings import Settings, load_settings, replace_settings
 
-    flags = {"run": {}, "ga": {}, "task": {}}
+    flags = {"run": {}, "task": {}, "optimizer": {}}
     if args.seed is not None:
         flags["run"]["seed"] = args.seed
     if args.generations is not None:
         flags["run"]["generations"] = args.generations
-    if args.population is not None:
-        flags["ga"]["population"] = args.population
+    if args.optimizer is not None:
+        flags["optimizer"]["kind"] = args.optimizer
     if args.steps is not None:
         flags["task"]["steps"] = args.steps
+
+    def with_flags(base):
+        """The flags over ``base``; ``--population`` is the chosen optimizer's."""
+        changes = dict(flags)
+        if args.population is not None:
+            section = SECTION[args.optimizer or base.optimizer.kind]
+            changes[section] = {"population": args.population}
+        return replace_settings(base, **changes)
+
     def with_creature(base):
         """``--creature`` wins over the config's [creature], whose other keys stay when it names
         the same kind (for an MJCF file: all but its path)."""
@@ -71,14 +81,14 @@ def _evolve(args: argparse.Namespace) -> int:
                 raise RunError(f"--out {args.out} and --resume {args.resume} name different "
                                "directories")
             asked = None
-            if args.config or any(flags.values()) or args.creature:
+            if args.config or any(flags.values()) or args.creature or args.population:
                 base = load_settings(args.config) if args.config else saved_settings(run_dir)
-                asked = replace_settings(with_creature(base), **flags)
+                asked = with_flags(with_creature(base))
             summary = evolve(asked, run_dir, threads=args.threads, resume=True,
                              progress=not args.quiet)
         else:
             base = load_settings(args.config) if args.config else Settings()
-            settings = replace_settings(with_creature(base), **flags)
+            settings = with_flags(with_creature(base))
             if args.out:
                 run_dir = Path(args.out)
             else:
@@ -102,7 +112,8 @@ def _evolve(args: argparse.Namespace) -> int:
         print(f"{run_dir} is already finished ({summary['generations']} generations, best "
               f"{summary['best']:.2f}); nothing to do")
     else:
-        print(f"finished {summary['generations']} generations in {summary['seconds']:.1f} s: "
+        print(f"finished {summary['generations']} generations ({summary['evaluations']} "
+              f"evaluations) in {summary['seconds']:.1f} s: "
               f"best fitness {summary['best']:.2f} (generation {summary['best_generation']}); "
               f"bookkeeping and I/O {100 * summary['bookkeeping_fraction']:.2f} % of the time")
         c = summary["convergence"]
@@ -202,7 +213,10 @@ def _report(args: argparse.Namespace) -> int:
     if not (run_dir / "replay.html").exists():
         write_replay_html(run_dir / "replay.html", replay_data(
             rec, world, title=f"{run_dir.name}: elite of generation {info.get('generation')}"))
-    path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed)
+    from aquaevo.run import optimizer_label
+
+    path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed,
+                        optimizer=optimizer_label(run))
     print(f"report: {path}")
     return 0
 
@@ -254,6 +268,8 @@ _nonnegative_int, _positive_int = _int_at_least(0), _int_at_least(1)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from aquaevo.optim.base import KINDS
+
     parser = argparse.ArgumentParser(
         prog="aquaevo",
         description="Artificial creatures that learn to swim in a virtual underwater environment.",
@@ -286,7 +302,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "MJCF creature file ending in .xml; wins over the config's [creature]")
     p.add_argument("--seed", type=_nonnegative_int, help="random seed (run.seed, default 0)")
     p.add_argument("--generations", type=_positive_int, help="run.generations (default 500)")
-    p.add_argument("--population", type=_positive_int, help="ga.population (default 20)")
+    p.add_argument("--optimizer", choices=KINDS, help="optimizer.kind (default ga, the paper's)")
+    p.add_argument("--population", type=_positive_int,
+                   help="the chosen optimizer's population (ga.population, default 20; "
+                        "cmaes.population, default pycma's 4 + 3 ln n; nevergrad.population, "
+                        "default 30)")
     p.add_argument("--steps", type=_positive_int, help="task.steps per episode (default 900)")
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="simulation threads (default: all cores; results do not depend on it)")

@@ -38,6 +38,8 @@ class Evaluation:
     fitness: np.ndarray  # (P,) eq. (4), +inf where diverged
     diverged: np.ndarray  # (P,) bool
     reused: np.ndarray  # (P,) bool: fitness taken from the previous call (same genome)
+    episodes: int = 0  # episodes simulated for this call (reused genomes none; K lights: K a
+    # genome; reference episodes such as motionless ones included)
 
 
 def check_genomes(genomes: np.ndarray, size: int) -> np.ndarray:
@@ -114,8 +116,10 @@ class Evaluator:
     def evaluate(self, genomes: np.ndarray, *, reuse: bool = True) -> Evaluation:
         """Fitness (P,) of genomes (P, n) float64. With ``reuse``, a genome identical to one of
         the previous call keeps its fitness (evaluation is deterministic) and is not simulated."""
-        return self._reusing(check_genomes(genomes, self.genome_size), None, reuse,
-                             self._simulate)
+        def simulate(batch: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+            return *self._simulate(batch), len(batch)
+
+        return self._reusing(check_genomes(genomes, self.genome_size), None, reuse, simulate)
 
     def _reusing(self, genomes: np.ndarray, lights: bytes | None, reuse: bool,
                  simulate) -> Evaluation:
@@ -128,14 +132,31 @@ class Evaluator:
         fitness = np.empty(len(genomes))
         diverged = np.zeros(len(genomes), bool)
         todo = np.flatnonzero(~known)
+        episodes = 0
         if len(todo):
-            f, dv = simulate(genomes[todo])
+            f, dv, episodes = simulate(genomes[todo])
             fitness[todo], diverged[todo] = f, dv
         for i in np.flatnonzero(known):
             fitness[i] = self._cache[keys[i]]
             diverged[i] = not np.isfinite(fitness[i])
         self._cache = dict(zip(keys, fitness.tolist(), strict=True))
-        return Evaluation(fitness, diverged, known)
+        return Evaluation(fitness, diverged, known, episodes)
+
+    def cache_state(self) -> dict:
+        """What ``reuse`` knows (the last call's genomes and fitness, and its lights), for a
+        checkpoint: a resumed run then reuses (and counts) exactly what an undisturbed one does."""
+        genomes = [np.frombuffer(k, np.float64) for k in self._cache]
+        return {"genomes": np.array(genomes).reshape(len(genomes), self.genome_size),
+                "fitness": np.array(list(self._cache.values()), np.float64),
+                "lights": None if self._cache_lights is None else
+                np.frombuffer(self._cache_lights, np.float64).reshape(-1, 3).tolist()}
+
+    def load_cache_state(self, state: dict) -> None:
+        genomes = np.asarray(state["genomes"], np.float64).reshape(-1, self.genome_size)
+        self._cache = dict(zip((g.tobytes() for g in genomes),
+                               np.asarray(state["fitness"], np.float64).tolist(), strict=True))
+        self._cache_lights = (None if state["lights"] is None else
+                              np.asarray(state["lights"], np.float64).tobytes())
 
 
     def evaluate_multi(self, genomes: np.ndarray, lights, *, reuse: bool = True) -> Evaluation:
@@ -148,14 +169,15 @@ class Evaluator:
 
         lights = np.asarray(lights, dtype=np.float64)
 
-        def simulate(batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        def simulate(batch: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
             if len(lights) == 1:
                 f, dv = self.evaluate_lights(batch, lights)
-                return np.where(dv[:, 0], np.inf, f[:, 0]), dv[:, 0]
+                return np.where(dv[:, 0], np.inf, f[:, 0]), dv[:, 0], len(batch)
             f, dv = self.evaluate_lights(
                 np.vstack([batch, motionless_genome(self.world.layout)[None]]), lights)
             dv = dv[:-1].any(axis=1)
-            return np.where(dv, np.inf, np.mean(f[:-1] / f[-1][None, :], axis=1)), dv
+            return (np.where(dv, np.inf, np.mean(f[:-1] / f[-1][None, :], axis=1)), dv,
+                    (len(batch) + 1) * len(lights))
 
         return self._reusing(check_genomes(genomes, self.genome_size), lights.tobytes(), reuse,
                              simulate)

@@ -39,13 +39,20 @@ def snapshot_steps(total_steps: int, every: int = SNAPSHOT_EVERY) -> list[int]:
     return list(range(0, total_steps + 1, every))
 
 
-def plot_fitness(history: np.ndarray, path: Path) -> plt.Figure:
+def plot_fitness(history: np.ndarray, path: Path, optimizer: str = "ga") -> plt.Figure:
+    """Best, mean and worst per generation; a top axis of evaluations (episodes simulated)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=110)
     g = history[:, 0]
     ax.plot(g, history[:, 3], color="0.6", lw=1, label="worst")
     ax.plot(g, history[:, 2], color="tab:blue", lw=1.2, label="mean")
-    ax.plot(g, history[:, 1], color="tab:red", lw=1.6, label="best")
+    ax.plot(g, history[:, 1], color="tab:red", lw=1.6, label="best of the generation")
     ax.set_xlabel("generation")
+    ax.set_title(f"optimizer: {optimizer}", fontsize=10)
+    evals = history[:, 6]
+    if len(g) > 1 and np.all(np.isfinite(evals)):
+        top = ax.secondary_xaxis("top", functions=(
+            lambda x: np.interp(x, g, evals), lambda e: np.interp(e, evals, g)))
+        top.set_xlabel("evaluations (episodes simulated)", fontsize=9)
     ax.set_ylabel("fitness, eq. (4) (lower is better)")
     ax.grid(alpha=0.3)
     ax.legend(frameon=False)
@@ -134,13 +141,13 @@ def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
 
 
 def write_report(run_dir: Path, world: World, recording: Recording, genome: np.ndarray,
-                 elite_info: dict, *, run_seed: int) -> Path:
+                 elite_info: dict, *, run_seed: int, optimizer: str = "ga") -> Path:
     """``report.html`` and its figures; ``run_seed`` (the run's seed) picks the held-out
-    lights."""
+    lights; ``optimizer`` names the run's (e.g. ``sep-cmaes``)."""
     figures = run_dir / "figures"
     figures.mkdir(exist_ok=True)
     history = read_history(run_dir)
-    for fig in (plot_fitness(history, figures / "fitness.png"),
+    for fig in (plot_fitness(history, figures / "fitness.png", optimizer),
                 plot_actuators(recording, figures / "actuators.png"),
                 plot_trajectory(recording, np.array(world.settings.task.light),
                                 figures / "trajectory.png")):
@@ -162,7 +169,10 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
     summary = [
         ("creature", f"{total.creature.kind}: {total.creature.n_actuators} servos, "
                      f"{len(total.creature.sensor_names)} eyes, {total.creature.length:.2f} m"),
-        ("generations done", f"{generations}"),
+        ("optimizer", optimizer),
+        ("generations done", f"{generations}" + (
+            f" ({int(history[-1, 6])} evaluations: episodes simulated)"
+            if len(history) and np.isfinite(history[-1, 6]) else "")),
         ("elapsed", f"{elapsed:.1f} s"),
         ("elite fitness", f"{elite_info['fitness']:.2f} (generation {elite_info['generation']})"),
         ("replayed fitness", f"{recording.fitness:.2f}"),

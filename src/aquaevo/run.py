@@ -2,12 +2,23 @@
 
 The run directory (these names are a contract):
 - ``config.toml``: the fully resolved settings, and the versions that made the run;
-- ``history.csv``: ``generation,best,mean,worst,diverged,elapsed_s``, one row per generation,
-  flushed as it goes (mean and worst over the finite fitnesses; diverged counted);
+- ``history.csv``: ``generation,best,mean,worst,diverged,elapsed_s,evaluations``, one row per
+  generation, flushed as it goes (best, mean and worst of the generation's finite fitnesses;
+  diverged counted; ``evaluations``: episodes simulated since the start, an integer: a genome
+  whose fitness is reused is not simulated, with K lights a genome is K episodes, and reference
+  episodes (the motionless genome's of multi-light fitness) count);
 - ``elite.npz``: the best genome so far (``genome``, ``fitness``, ``generation``);
-- ``checkpoint.npz``: everything needed to continue (the GA's state with its random generator,
-  the history, the elapsed time), written atomically every generation (write, then rename), with
-  the one before kept as ``checkpoint.prev.npz``;
+- ``checkpoint.npz``: everything needed to continue, written atomically every generation (write,
+  then rename), with the one before kept as ``checkpoint.prev.npz``. Format 2 (NumPy's .npz):
+  ``meta``, a JSON string: ``{"format": 2, "optimizer": kind, "state": {...}, "elapsed": s,
+  "lights": {...} or absent, "cache_lights": ...}``, where ``state`` is the optimizer's
+  ``state_dict()`` without its arrays; each array ``X`` of that state is the npz entry
+  ``opt.X`` (the GA: ``opt.population``, ``opt.best_genome``; CMA-ES and nevergrad:
+  ``opt.pickle``, the library's object pickled, protocol 5, readable by the pinned version);
+  ``history`` (G, 7), the rows of history.csv; ``cache.genomes``, ``cache.fitness``: the last
+  generation's genomes and fitness (a resumed run reuses, and counts, what an undisturbed one
+  would). One file, so the optimizer's state and the history can never disagree. Format 1 (runs
+  before the ``evaluations`` column) cannot be resumed: its evaluations are unknown;
 - ``run.log``: what happened, when.
 
 After a SIGKILL at any moment the run resumes from the newest intact checkpoint: the history is
@@ -33,6 +44,7 @@ import tomli_w
 from aquaevo import __version__
 from aquaevo.creature.mjcf import MESH_FOLDER
 from aquaevo.evaluate import Evaluator
+from aquaevo.optim.cmaes import CMAES
 from aquaevo.optim.ga import GA
 from aquaevo.settings import Settings, load_settings, settings_to_dict
 from aquaevo.task.lights import TrainingLights
@@ -42,7 +54,9 @@ CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG = (
     "config.toml", "history.csv", "elite.npz", "checkpoint.npz", "checkpoint.prev.npz", "run.log")
 CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FOLDER)
 RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
-HEADER = "generation,best,mean,worst,diverged,elapsed_s"
+HEADER = "generation,best,mean,worst,diverged,elapsed_s,evaluations"
+COLUMNS = len(HEADER.split(","))
+FORMAT = 2  # of checkpoint.npz
 
 
 class RunError(Exception):
@@ -67,6 +81,27 @@ def make_ga(settings: Settings) -> GA:
               sampler=experiment_sampler(layout.n_act, settings.ga.init_sigma))
 
 
+def make_optimizer(settings: Settings):
+    """The run's optimizer (``[optimizer] kind``) over its genome, seeded by ``run.seed``."""
+    kind, layout = settings.optimizer.kind, settings.episode.layout
+    if kind == "ga":
+        return make_ga(settings)
+    if kind in ("cmaes", "sep-cmaes"):
+        return CMAES(layout.size, settings.cmaes, separable=kind == "sep-cmaes",
+                     seed=settings.run.seed,
+                     sampler=experiment_sampler(layout.n_act, settings.cmaes.init_sigma))
+    from aquaevo.optim.ng import Nevergrad
+
+    return Nevergrad(layout.size, settings.nevergrad, seed=settings.run.seed,
+                     budget=settings.run.generations * settings.nevergrad.population)
+
+
+def optimizer_label(settings: Settings) -> str:
+    """The optimizer in words, e.g. ``ga``, ``sep-cmaes``, ``nevergrad DE``."""
+    kind = settings.optimizer.kind
+    return f"nevergrad {settings.nevergrad.optimizer}" if kind == "nevergrad" else kind
+
+
 def versions() -> dict:
     return {"aquaevo": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
             "python": platform.python_version(), "platform": platform.platform()}
@@ -83,45 +118,55 @@ def _format(x: float) -> str:
     return repr(float(x)) if math.isfinite(x) else "inf"
 
 
-def history_row(generation: int, fitness: np.ndarray, elapsed: float) -> np.ndarray:
+def history_row(generation: int, fitness: np.ndarray, elapsed: float, evaluations: int
+                ) -> np.ndarray:
     finite = fitness[np.isfinite(fitness)]
     if len(finite):
         best, mean, worst = finite.min(), finite.mean(), finite.max()
     else:
         best = mean = worst = math.inf
-    return np.array([generation, best, mean, worst, len(fitness) - len(finite), elapsed])
+    return np.array([generation, best, mean, worst, len(fitness) - len(finite), elapsed,
+                     evaluations])
 
 
 def _csv_line(row: np.ndarray) -> str:
-    g, best, mean, worst, diverged, elapsed = row
+    g, best, mean, worst, diverged, elapsed, evaluations = row
     return (f"{int(g)},{_format(best)},{_format(mean)},{_format(worst)},{int(diverged)},"
-            f"{elapsed:.3f}\n")
+            f"{elapsed:.3f},{int(evaluations)}\n")
 
 
 @dataclass
 class Checkpoint:
-    ga_state: dict
-    history: np.ndarray  # (generations done, 6)
+    kind: str  # the optimizer's
+    state: dict  # its state_dict()
+    history: np.ndarray  # (generations done, 7)
     elapsed: float  # s of wall time spent in generations so far
     lights: dict | None = None  # a multi-light run's TrainingLights state
+    cache: dict | None = None  # the evaluator's reuse cache (Evaluator.cache_state())
 
     @property
     def done(self) -> int:
         return len(self.history)
 
+    @property
+    def evaluations(self) -> int:
+        return int(self.history[-1, 6]) if len(self.history) else 0
+
 
 def save_checkpoint(run_dir: Path, ck: Checkpoint) -> None:
-    state = dict(ck.ga_state)
-    population = state.pop("population")
-    best = state.pop("best_genome")
-    meta = {"ga": state, "elapsed": ck.elapsed, "format": 1}
+    plain = {k: v for k, v in ck.state.items() if not isinstance(v, np.ndarray)}
+    arrays = {f"opt.{k}": v for k, v in ck.state.items() if isinstance(v, np.ndarray)}
+    meta = {"format": FORMAT, "optimizer": ck.kind, "state": plain, "elapsed": ck.elapsed}
     if ck.lights is not None:
         meta["lights"] = ck.lights
+    if ck.cache is not None:
+        meta["cache_lights"] = ck.cache["lights"]
+        arrays["cache.genomes"], arrays["cache.fitness"] = (ck.cache["genomes"],
+                                                            ck.cache["fitness"])
     meta = json.dumps(meta)
 
     def write(f):
-        np.savez(f, population=population, best_genome=np.zeros(0) if best is None else best,
-                 history=ck.history, meta=np.array(meta))
+        np.savez(f, history=ck.history, meta=np.array(meta), **arrays)
 
     target, previous = run_dir / CHECKPOINT, run_dir / PREVIOUS
     tmp = target.with_name(target.name + ".tmp")
@@ -137,18 +182,32 @@ def load_checkpoint(path: Path) -> Checkpoint:
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
-            state = dict(meta["ga"])
-            state["population"] = z["population"]
-            best = z["best_genome"]
-            state["best_genome"] = best if best.size else None
+            if meta.get("format", 1) != FORMAT:
+                raise OldFormat
+            state = dict(meta["state"])
+            state.update({k[4:]: z[k] for k in z.files if k.startswith("opt.")})
+            cache = None
+            if "cache.genomes" in z.files:
+                cache = {"genomes": z["cache.genomes"], "fitness": z["cache.fitness"],
+                         "lights": meta.get("cache_lights")}
             history = z["history"]
-        if history.ndim != 2 or history.shape[1] != 6:
+        if history.ndim != 2 or history.shape[1] != COLUMNS:
             raise ValueError("history has the wrong shape")
-        return Checkpoint(state, history, float(meta["elapsed"]), meta.get("lights"))
+        return Checkpoint(meta["optimizer"], state, history, float(meta["elapsed"]),
+                          meta.get("lights"), cache)
+    except OldFormat:
+        raise RunError(f"{path} was written by an aquaevo from before history.csv's "
+                       f"'evaluations' column (checkpoint format 1): it cannot be resumed, "
+                       f"since its evaluations so far are unknown; replay, report and analyze "
+                       f"still read the run") from None
     except FileNotFoundError:
         raise RunError(f"no checkpoint at {path}") from None
     except Exception as err:  # a truncated or garbled file: zipfile, json, key or value errors
         raise RunError(f"checkpoint {path} is corrupted ({type(err).__name__}: {err})") from None
+
+
+class OldFormat(Exception):
+    pass
 
 
 class RunLog:
@@ -172,9 +231,13 @@ def _write_history(run_dir: Path, rows: np.ndarray) -> None:
 
 
 def read_history(run_dir: Path) -> np.ndarray:
-    """history.csv as a (G, 6) array."""
-    rows = np.loadtxt(run_dir / HISTORY, delimiter=",", skiprows=1, ndmin=2)
-    return rows.reshape(-1, 6)
+    """history.csv as a (G, 7) array (a run from before the ``evaluations`` column: NaN there)."""
+    with open(run_dir / HISTORY) as f:
+        columns = len(f.readline().strip().split(","))
+    rows = np.loadtxt(run_dir / HISTORY, delimiter=",", skiprows=1, ndmin=2).reshape(-1, columns)
+    if columns < COLUMNS:
+        rows = np.hstack([rows, np.full((len(rows), COLUMNS - columns), np.nan)])
+    return rows
 
 
 # keys added after runs were already made, with the value that reproduces those runs: a run's
@@ -226,7 +289,7 @@ def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
     return saved_settings(run_dir)
 
 
-def newest_checkpoint(run_dir: Path, log: RunLog) -> Checkpoint | None:
+def newest_checkpoint(run_dir: Path, log: RunLog, kind: str) -> Checkpoint | None:
     """The newest intact checkpoint, or None for a run that never finished a generation."""
     errors = []
     for name in (CHECKPOINT, PREVIOUS):
@@ -236,9 +299,14 @@ def newest_checkpoint(run_dir: Path, log: RunLog) -> Checkpoint | None:
         try:
             ck = load_checkpoint(path)
         except RunError as err:
+            if "format 1" in str(err):
+                raise
             errors.append(str(err))
             log(f"warning: {err}")
             continue
+        if ck.kind != kind:
+            raise RunError(f"{path} holds the state of optimizer {ck.kind!r}, but the run's "
+                           f"config says {kind!r}")
         if name == PREVIOUS:
             log(f"resuming from {PREVIOUS} (generation {ck.done}): {CHECKPOINT} was "
                 f"{'corrupted' if errors else 'missing'}")
@@ -252,27 +320,30 @@ def newest_checkpoint(run_dir: Path, log: RunLog) -> Checkpoint | None:
 class Progress:
     """A tqdm bar on a terminal; plain lines otherwise."""
 
-    def __init__(self, total: int, done: int, enabled: bool) -> None:
-        self.total, self.enabled = total, enabled
+    def __init__(self, total: int, done: int, enabled: bool, label: str = "evolve") -> None:
+        self.total, self.enabled, self.label = total, enabled, label
         self.bar = None
         self.start, self.start_done = time.perf_counter(), done
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
             self.bar = tqdm(total=total, initial=done, unit="gen", dynamic_ncols=True,
-                            desc="evolve")
+                            desc=label)
 
-    def update(self, row: np.ndarray) -> None:
-        g, best, mean = int(row[0]), row[1], row[2]
+    def update(self, row: np.ndarray, best: float) -> None:
+        """After generation row[0]; ``best`` is the best so far (the row's is the generation's)."""
+        g, mean, evaluations = int(row[0]), row[2], int(row[6])
         if self.bar is not None:
-            self.bar.set_postfix_str(f"best {best:.1f} mean {mean:.1f}", refresh=False)
+            self.bar.set_postfix_str(f"evals {evaluations} best {best:.1f} mean {mean:.1f}",
+                                     refresh=False)
             self.bar.update(1)
         elif self.enabled:
             done = g + 1 - self.start_done
             elapsed = time.perf_counter() - self.start
             remaining = elapsed / done * (self.total - g - 1)
-            print(f"generation {g + 1}/{self.total}  best {best:.2f}  mean {mean:.2f}  "
-                  f"elapsed {elapsed:.1f} s  remaining {remaining:.0f} s", flush=True)
+            print(f"{self.label}: generation {g + 1}/{self.total}  evaluations {evaluations}  "
+                  f"best {best:.2f}  mean {mean:.2f}  elapsed {elapsed:.1f} s  "
+                  f"remaining {remaining:.0f} s", flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
@@ -301,36 +372,40 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         if warn is not None:
             warn(line)
     generations = settings.run.generations
-    ga = make_ga(settings)
+    kind, label = settings.optimizer.kind, optimizer_label(settings)
+    opt = make_optimizer(settings)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
-    history = np.zeros((0, 6))
-    elapsed = 0.0
+    evaluator = Evaluator(settings.episode, threads=threads)
+    history = np.zeros((0, COLUMNS))
+    elapsed, evaluations = 0.0, 0
     if resume:
-        ck = newest_checkpoint(run_dir, log)
+        ck = newest_checkpoint(run_dir, log, kind)
         if ck is not None:
-            ga.load_state_dict(ck.ga_state)
-            history, elapsed = ck.history, ck.elapsed
+            opt.load_state_dict(ck.state)
+            history, elapsed, evaluations = ck.history, ck.elapsed, ck.evaluations
             if lights is not None and ck.lights is not None:
                 lights.load_state_dict(ck.lights)
+            if ck.cache is not None:
+                evaluator.load_cache_state(ck.cache)
         if len(history) >= generations:
             return {"finished": True, "already": True, "generations": len(history),
-                    "best": ga.best_fitness, "run_dir": str(run_dir)}
+                    "best": opt.best_fitness, "evaluations": evaluations,
+                    "run_dir": str(run_dir)}
         log(f"resume at generation {len(history)} of {generations}")
     else:
-        log(f"start: {generations} generations, population {settings.ga.population}, "
-            f"seed {settings.run.seed}")
+        log(f"start: {generations} generations, optimizer {label}, population "
+            f"{settings.population or 'the library default'}, seed {settings.run.seed}")
     _write_history(run_dir, history)  # drops rows past the checkpoint
-    evaluator = Evaluator(settings.episode, threads=threads)
     log(f"threads {evaluator.threads}; genome of {evaluator.genome_size} genes; "
         f"{evaluator.nstep} physics steps an episode")
-    bar = Progress(generations, len(history), progress)
+    bar = Progress(generations, len(history), progress, label)
     eval_time = total_time = 0.0
     try:
         with open(run_dir / HISTORY, "a") as hist:
             for g in range(len(history), generations):
                 t0 = time.perf_counter()
-                population = ga.ask()
+                population = opt.ask()
                 t1 = time.perf_counter()
                 if lights is None:
                     result = evaluator.evaluate(population)
@@ -339,36 +414,37 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                         population, lights.for_generation(),
                         reuse=not settings.task.resample_lights)
                 t2 = time.perf_counter()
-                before = ga.best_fitness
-                ga.tell(result.fitness)
-                row = history_row(g, result.fitness, elapsed + (t2 - t0))
+                before = opt.best_fitness
+                opt.tell(result.fitness)
+                evaluations += result.episodes
+                row = history_row(g, result.fitness, elapsed + (t2 - t0), evaluations)
                 hist.write(_csv_line(row))
                 hist.flush()
-                if ga.best_fitness < before:
-                    _write_elite(run_dir, ga.best_genome, ga.best_fitness, ga.best_generation)
+                if opt.best_fitness < before:
+                    _write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
                 history = np.vstack([history, row])
                 elapsed = row[5]
-                save_checkpoint(run_dir, Checkpoint(ga.state_dict(), history, elapsed,
-                                                    None if lights is None else
-                                                    lights.state_dict()))
+                save_checkpoint(run_dir, Checkpoint(
+                    kind, opt.state_dict(), history, elapsed,
+                    None if lights is None else lights.state_dict(), evaluator.cache_state()))
                 t3 = time.perf_counter()
                 eval_time += t2 - t1
                 total_time += t3 - t0
                 if result.diverged.any():
                     log(f"generation {g}: {int(result.diverged.sum())} diverged (scored inf)")
-                bar.update(row)
+                bar.update(row, opt.best_fitness)
     except KeyboardInterrupt:
         bar.close()
         log(f"interrupted after generation {len(history) - 1}")
         raise
     bar.close()
     overhead = 1 - eval_time / total_time if total_time else 0.0
-    log(f"finished: best {ga.best_fitness!r} (generation {ga.best_generation}); bookkeeping and "
+    log(f"finished: best {opt.best_fitness!r} (generation {opt.best_generation}); bookkeeping and "
         f"I/O {100 * overhead:.2f} % of generation time")
     convergence, warning = None, ("warning: every individual diverged (scored inf): there is no "
                                   "elite to check for timestep convergence")
-    if ga.best_genome is not None:
-        convergence = timestep_convergence(ga.best_genome, settings.episode, threads=threads)
+    if opt.best_genome is not None:
+        convergence = timestep_convergence(opt.best_genome, settings.episode, threads=threads)
         log(f"elite at dt/2: {convergence['fitness_half_dt']!r}, at dt/4: "
             f"{convergence['fitness_quarter_dt']!r} (changes "
             f"{convergence['change_half_dt']:.4%}, {convergence['change_quarter_dt']:.4%}): "
@@ -377,7 +453,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     if warning:
         log(warning)
     return {"finished": True, "already": False, "generations": len(history),
-            "best": ga.best_fitness, "best_generation": ga.best_generation,
+            "evaluations": evaluations, "best": opt.best_fitness,
+            "best_generation": opt.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
             "convergence": convergence, "warning": warning}
 

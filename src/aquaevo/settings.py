@@ -1,7 +1,8 @@
 """All of a run's settings in one frozen tree, read from and written to TOML.
 
 Sections (each a frozen dataclass with its own validation): ``water``, ``physics``, ``creature``,
-``brain``, ``task``, ``ga``, ``run``. An unknown section or key, or a value of the wrong type, is
+``brain``, ``task``, ``optimizer`` (its ``kind``), ``ga``, ``cmaes`` (both CMA kinds),
+``nevergrad``, ``run``. An unknown section or key, or a value of the wrong type, is
 refused with one message naming it and saying what would be valid.
 """
 
@@ -17,7 +18,10 @@ from typing import Any
 
 from aquaevo.brain.config import BrainConfig
 from aquaevo.creature import Creature, FlatfishDesign, creature_from_dict, creature_to_dict
+from aquaevo.optim.base import OptimizerSettings
+from aquaevo.optim.cmaes import CMAESSettings, check_size
 from aquaevo.optim.ga import GASettings
+from aquaevo.optim.ng import NevergradSettings
 from aquaevo.sim import PhysicsSettings
 from aquaevo.task.world import EpisodeSettings, TaskSettings
 from aquaevo.water.config import WaterConfig
@@ -25,7 +29,7 @@ from aquaevo.water.config import WaterConfig
 
 @dataclass(frozen=True)
 class RunOptions:
-    seed: int = 0  # seeds the GA's random generator (the only randomness of a run)
+    seed: int = 0  # seeds the optimizer's random generator (and the training lights')
     generations: int = 500  # generations evaluated (one history row each)
 
     def __post_init__(self) -> None:
@@ -46,11 +50,22 @@ class Settings:
     creature: Creature = field(default_factory=FlatfishDesign)
     brain: BrainConfig = field(default_factory=BrainConfig)
     task: TaskSettings = field(default_factory=TaskSettings)
+    optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
     ga: GASettings = field(default_factory=GASettings)
+    cmaes: CMAESSettings = field(default_factory=CMAESSettings)
+    nevergrad: NevergradSettings = field(default_factory=NevergradSettings)
     run: RunOptions = field(default_factory=RunOptions)
 
     def __post_init__(self) -> None:
-        self.episode  # noqa: B018  (checks what involves several sections, e.g. lights)
+        episode = self.episode  # checks what involves several sections, e.g. lights
+        check_size(self.optimizer.kind, episode.layout.size)
+        if self.optimizer.kind == "nevergrad":
+            self.nevergrad.check()
+
+    @property
+    def population(self) -> int | None:
+        """The chosen optimizer's population setting (None: the library's default)."""
+        return getattr(self, self.optimizer.section).population
 
     @property
     def episode(self) -> EpisodeSettings:

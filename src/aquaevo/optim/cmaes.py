@@ -1,0 +1,147 @@
+"""CMA-ES and separable CMA-ES from pycma (the ``cma`` package), behind our ask/tell.
+
+pycma does the strategy (sampling, covariance, step size, its termination criteria). Ours, written
+because pycma lacks it outside ``cma.fmin`` (which owns its loop): the IPOP restart loop around
+ask/tell (Auger & Hansen 2005): when pycma's own criteria say the strategy has stopped (``stop()``:
+tolx, tolfun, stagnation, ...) and restarts remain, a new strategy starts from a fresh draw of the
+initial distribution with the population times ``incpopsize``. With no restarts left a stopped
+strategy keeps being asked (the run's length is ``run.generations``).
+
+Randomness: pycma draws from NumPy's global generator unless given ``randn``; here every number
+comes from the optimizer's own ``numpy.random.Generator`` seeded by the run's seed (the global
+state is neither read nor changed). Diverged (+inf) fitness reaches pycma as a finite worst value.
+
+``kind = "sep-cmaes"`` is pycma's diagonal covariance (``CMA_diagonal``, Ros & Hansen 2008, with
+its larger learning rates): O(n) memory and time a sample. Full ``cmaes`` stores n x n matrices
+and decomposes them: refused above ``MAX_FULL_GENES`` genes (at 2,500: matrices of 50 MB, ~0.1 s
+of linear algebra a generation on 2 cores; an eel's 4,563 genes would take 0.4 s and 0.5 GB).
+
+State: the pycma object, our generator and counters, pickled (protocol 5) as one byte array.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from dataclasses import dataclass
+
+import numpy as np
+
+from aquaevo.optim.base import BestTracker, Sampler, check_fitness, finite_fitness
+
+MAX_FULL_GENES = 2500
+
+
+@dataclass(frozen=True)
+class CMAESSettings:
+    sigma0: float = 0.5  # initial step size (the GA's init_sigma)
+    population: int | None = None  # lambda; None: pycma's 4 + 3 ln(n)
+    restarts: int = 0  # IPOP restarts (0 = none)
+    incpopsize: float = 2.0  # population factor at each restart
+    init_sigma: float = 0.5  # the initial mean: weights N(0, init_sigma^2), phases U[0, 2 pi)
+
+    def __post_init__(self) -> None:
+        for name in ("sigma0", "init_sigma", "incpopsize"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+                    or v <= 0:
+                raise ValueError(f"cmaes.{name} must be a finite number > 0, got {v!r}")
+        if self.incpopsize < 1:
+            raise ValueError(f"cmaes.incpopsize must be >= 1, got {self.incpopsize!r}")
+        p = self.population
+        if p is not None and (isinstance(p, bool) or not isinstance(p, int) or p < 2):
+            raise ValueError(f"cmaes.population must be an integer >= 2 (CMA-ES needs at "
+                             f"least two samples to rank), or left out for pycma's default; "
+                             f"got {p!r}")
+        r = self.restarts
+        if isinstance(r, bool) or not isinstance(r, int) or r < 0:
+            raise ValueError(f"cmaes.restarts must be an integer >= 0, got {r!r}")
+
+
+def check_size(kind: str, n: int) -> None:
+    if kind == "cmaes" and n > MAX_FULL_GENES:
+        raise ValueError(
+            f"optimizer.kind = \"cmaes\" keeps an n x n covariance matrix; this genome has {n} "
+            f"genes, more than its limit of {MAX_FULL_GENES}: use kind = \"sep-cmaes\" "
+            f"(diagonal covariance, O(n))")
+
+
+def default_population(n: int) -> int:
+    return 4 + int(3 * math.log(n))  # pycma's default popsize
+
+
+class _Normal:
+    """pycma's ``randn(lam, n)`` from our own generator (picklable)."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.rng.standard_normal(shape)
+
+
+class CMAES(BestTracker):
+    """pycma's CMA-ES (``separable``: its diagonal variant) with IPOP restarts."""
+
+    def __init__(self, n: int, settings: CMAESSettings | None = None, *, separable: bool,
+                 seed: int = 0, sampler: Sampler) -> None:
+        self.n, self.settings, self.separable = n, settings or CMAESSettings(), separable
+        check_size("sep-cmaes" if separable else "cmaes", n)
+        self.sampler = sampler
+        self.rng = np.random.default_rng(seed)
+        self.generation, self.restarts_done = 0, 0
+        self.population = self.settings.population or default_population(n)
+        self._asked = None
+        self._start()
+
+    def _start(self) -> None:
+        import cma
+
+        x0 = np.asarray(self.sampler(self.rng, 1, self.n), dtype=np.float64)[0]
+        opts = {"popsize": self.population, "randn": _Normal(self.rng), "seed": math.nan,
+                "CMA_diagonal": self.separable, "verbose": -9, "verb_log": 0, "verb_disp": 0,
+                "maxiter": math.inf, "maxfevals": math.inf}
+        self.es = cma.CMAEvolutionStrategy(x0, self.settings.sigma0, opts)
+
+    def ask(self) -> np.ndarray:
+        if self._asked is None:
+            self._asked = self.es.ask()
+        return np.array(self._asked, dtype=np.float64)
+
+    def tell(self, fitness) -> None:
+        if self._asked is None:
+            raise RuntimeError("tell() before ask()")
+        fitness = check_fitness(fitness, len(self._asked))
+        self._track(np.array(self._asked, dtype=np.float64), fitness)
+        self.es.tell(self._asked, finite_fitness(fitness).tolist())
+        self._asked = None
+        self.generation += 1
+        if self.restarts_done < self.settings.restarts and self.stopped():
+            self.restarts_done += 1
+            self.population = int(round(self.population * self.settings.incpopsize))
+            self._start()
+
+    def stopped(self) -> dict:
+        """pycma's termination criteria met now (empty: none)."""
+        return dict(self.es.stop())
+
+    @property
+    def sigma(self) -> float:
+        return float(self.es.sigma)
+
+    def state_dict(self) -> dict:
+        if self._asked is not None:
+            raise RuntimeError("state_dict() between ask() and tell()")
+        blob = pickle.dumps((self.es, self.rng, self.population, self.restarts_done,
+                             self.best_genome), protocol=5)
+        return {**self._best_state(), "n": self.n, "separable": self.separable,
+                "restarts_done": self.restarts_done, "population": self.population,
+                "sigma": self.sigma, "pickle": np.frombuffer(blob, np.uint8)}
+
+    def load_state_dict(self, state: dict) -> None:
+        if int(state["n"]) != self.n or bool(state["separable"]) != self.separable:
+            raise ValueError("the saved CMA-ES state was made for another genome size or kind")
+        self.es, self.rng, self.population, self.restarts_done, _ = pickle.loads(
+            np.asarray(state["pickle"], np.uint8).tobytes())
+        self._load_best(state)
+        self._asked = None
