@@ -124,3 +124,23 @@ def test_settings_are_checked():
         NevergradSettings(optimizer="DEE").check()
     with pytest.raises(ValueError, match="nevergrad.population must be an integer >= 1"):
         NevergradSettings(population=0)
+
+
+def test_the_shipped_recipe_sets_only_the_optimizer_and_the_generations():
+    import tomllib
+    from pathlib import Path
+
+    from aquaevo.settings import Settings, load_settings
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "optimizer.toml"
+    doc = tomllib.loads(path.read_text())
+    kind = doc["optimizer"]["kind"]
+    section = {"sep-cmaes": "cmaes"}.get(kind, kind)
+    assert set(doc) <= {"optimizer", section, "run"} and set(doc["run"]) == {"generations"}
+    settings = load_settings(path)
+    default = Settings()
+    assert settings.episode == default.episode  # the GA's task, creature and physics
+    ga = default.ga  # the GA's budget: all at first, then the elites' fitness is reused
+    budget = ga.population + (default.run.generations - 1) * (ga.population - ga.elite)
+    assert budget == 7505
+    assert settings.run.generations * settings.population <= budget / 4
