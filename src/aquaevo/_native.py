@@ -31,3 +31,18 @@ def load_plugins() -> tuple[Path, ...]:
     for path in paths:
         mujoco.mj_loadPluginLibrary(str(path))
     return paths
+
+
+@functools.cache
+def build_fingerprint() -> str:
+    """What must be equal for two processes to compute the same bits: the SHA-256 of the native
+    plugins' libraries, with the mujoco and aquaevo versions (a Ray actor of another build is
+    refused)."""
+    import hashlib
+
+    from aquaevo import __version__
+
+    h = hashlib.sha256()
+    for path in (plugin_library_path(name) for name in PLUGINS):
+        h.update(path.read_bytes())
+    return f"aquaevo {__version__}, mujoco {mujoco.__version__}, plugins {h.hexdigest()[:16]}"

@@ -37,7 +37,7 @@ def _evolve(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.optim.base import SECTION
-    from aquaevo.run import RunError, evolve, saved_settings
+    from aquaevo.run import Backend, ClusterLost, RunError, evolve, saved_settings
     from aquaevo.settings import Settings, load_settings, replace_settings
 
     flags = {"run": {}, "task": {}, "optimizer": {}}
@@ -74,7 +74,9 @@ def _evolve(args: argparse.Namespace) -> int:
             return replace(base, creature=replace(base.creature, path=chosen.path, sha256=None))
         return base
 
+    run_dir = None
     try:
+        backend = Backend(args.backend, args.ray_address, args.ray_actors)
         if args.resume:
             run_dir = Path(args.resume)
             if args.out and Path(args.out) != run_dir:
@@ -85,7 +87,7 @@ def _evolve(args: argparse.Namespace) -> int:
                 base = load_settings(args.config) if args.config else saved_settings(run_dir)
                 asked = with_flags(with_creature(base))
             summary = evolve(asked, run_dir, threads=args.threads, resume=True,
-                             progress=not args.quiet)
+                             progress=not args.quiet, backend=backend)
         else:
             base = load_settings(args.config) if args.config else Settings()
             settings = with_flags(with_creature(base))
@@ -99,8 +101,14 @@ def _evolve(args: argparse.Namespace) -> int:
                     run_dir = Path("runs") / f"{stamp}-seed{settings.run.seed}-{k}"
                     k += 1
             summary = evolve(settings, run_dir, threads=args.threads, force=args.force,
-                             progress=not args.quiet,
+                             progress=not args.quiet, backend=backend,
                              warn=lambda line: print(line, file=sys.stderr))
+    except ClusterLost as err:  # Ray's own exit handlers could wait on the dead cluster
+        import os
+
+        print(f"aquaevo evolve: error: {err}", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(2)
     except (RunError, ValueError) as err:
         print(f"aquaevo evolve: error: {err}", file=sys.stderr)
         return 2
@@ -125,6 +133,32 @@ def _evolve(args: argparse.Namespace) -> int:
         if summary["warning"]:
             print(summary["warning"], file=sys.stderr)
         print(f"results: {run_dir}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from aquaevo.run import Backend, RunError
+    from aquaevo.sweep import parse_seeds, sweep
+
+    def report(line: str) -> None:
+        if not args.quiet or "FAILED" in line:
+            print(line, file=sys.stderr if "FAILED" in line else sys.stdout, flush=True)
+
+    try:
+        backend = Backend(args.backend, args.ray_address, None)
+        failed = sweep(args.config or [], parse_seeds(args.seeds), Path(args.out),
+                       threads=args.threads, backend=backend, report=report)
+    except (RunError, ValueError) as err:
+        print(f"aquaevo sweep: error: {err}", file=sys.stderr)
+        return 2
+    if failed:
+        print(f"aquaevo sweep: {len(failed)} run(s) failed: {', '.join(failed)}",
+              file=sys.stderr)
+        return 1
+    if not args.quiet:
+        print(f"summary: {Path(args.out) / 'summary.csv'}, {Path(args.out) / 'summary.md'}")
     return 0
 
 
@@ -309,12 +343,38 @@ def build_parser() -> argparse.ArgumentParser:
                         "default 30)")
     p.add_argument("--steps", type=_positive_int, help="task.steps per episode (default 900)")
     p.add_argument("--threads", type=_positive_int, default=None,
-                   help="simulation threads (default: all cores; results do not depend on it)")
+                   help="simulation threads (default: all cores; on Ray: per actor, default 1; "
+                        "results do not depend on it)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where populations are simulated: this process (local, default) or "
+                        "actors on Ray (changes no result)")
+    p.add_argument("--ray-address", metavar="ADDRESS",
+                   help="join this Ray cluster (HOST:PORT or auto; default: RAY_ADDRESS, else "
+                        "a Ray of the run's own on 127.0.0.1)")
+    p.add_argument("--ray-actors", type=_positive_int, metavar="N",
+                   help="Ray actors (default: the cluster's CPUs / --threads)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
     p.add_argument("--force", action="store_true",
                    help="start over in an --out directory that already holds a run")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_evolve)
+
+    p = sub.add_parser("sweep", help="every (config, seed) pair a run directory, analysed, "
+                                     "with a summary (locally one after another, or on Ray)")
+    p.add_argument("--config", metavar="FILE.toml", action="append",
+                   help="a run config (repeatable; default: the paper's settings, named "
+                        "default); runs go to OUT/<file stem>-seed<S>/")
+    p.add_argument("--seeds", required=True, metavar="SPEC", help="e.g. 0-9 or 0,3,7-9")
+    p.add_argument("--out", required=True, metavar="DIR", help="the sweep's directory")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: runs one after another; ray: side by side on a Ray cluster")
+    p.add_argument("--ray-address", metavar="ADDRESS",
+                   help="join this Ray cluster (default: RAY_ADDRESS, else a Ray of the "
+                        "sweep's own on 127.0.0.1)")
+    p.add_argument("--threads", type=_positive_int, default=None,
+                   help="simulation threads per run (default: all cores locally, 1 on Ray)")
+    p.add_argument("--quiet", action="store_true", help="print only failures")
+    p.set_defaults(func=_sweep)
 
     p = sub.add_parser("replay", help="re-simulate a run's elite: replay.html, optionally an MP4")
     p.add_argument("dir", metavar="DIR", help="a run directory")

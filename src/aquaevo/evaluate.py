@@ -58,7 +58,11 @@ class Evaluator:
     """Evaluates populations of genomes for one world, on ``threads`` threads (default: all)."""
 
     def __init__(self, settings: EpisodeSettings | None = None, *, threads: int | None = None,
-                 world: World | None = None) -> None:
+                 world: World | None = None, pool=None) -> None:
+        """``pool``: where the simulations run instead of this process's batch (e.g.
+        ``aquaevo.distributed.RayPool``: ``pool.simulate(genomes, lights)`` returns what
+        ``_simulate`` does, bit for bit); reuse and counting stay here."""
+        self.pool = pool
         self.world = world or build_world(settings)
         self.settings = self.world.settings
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
@@ -87,6 +91,9 @@ class Evaluator:
 
     def _simulate(self, genomes: np.ndarray, lights: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(fitness, diverged) of each genome, with its light (one row each) or the world's."""
+        if self.pool is not None:
+            return self.pool.simulate(genomes, lights)
         n = len(genomes)
         batch = self._get_batch(n)
         batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)  # (resets mocap_pos: set lights after)

@@ -206,6 +206,41 @@ def load_checkpoint(path: Path) -> Checkpoint:
         raise RunError(f"checkpoint {path} is corrupted ({type(err).__name__}: {err})") from None
 
 
+class ClusterLost(RunError):
+    """The Ray cluster went away mid-run (the checkpoint is intact: --resume continues)."""
+
+
+@dataclass(frozen=True)
+class Backend:
+    """Where a population is simulated; not a run setting (it changes no result): ``local``
+    (this process's batch) or ``ray`` (actors on a Ray cluster: aquaevo.distributed)."""
+
+    kind: str = "local"
+    address: str | None = None  # a Ray cluster's HOST:PORT or auto; None: RAY_ADDRESS, else own
+    actors: int | None = None  # None: the cluster's CPUs over the threads per actor, at least 1
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("local", "ray"):
+            raise ValueError(f"backend must be local or ray, got {self.kind!r}")
+        if self.kind == "local" and (self.address is not None or self.actors is not None):
+            raise ValueError("--ray-address and --ray-actors need --backend ray")
+
+
+def make_evaluator(settings: Settings, threads: int | None, backend: Backend | None):
+    """The run's Evaluator on its backend, and a function that releases the backend."""
+    if backend is None or backend.kind == "local":
+        return Evaluator(settings.episode, threads=threads), lambda: None
+    from aquaevo.distributed import RayError, RayPool
+
+    try:
+        pool = RayPool(settings.episode, address=backend.address, actors=backend.actors,
+                       threads=threads or 1)
+    except RayError as err:
+        raise RunError(str(err)) from None
+    evaluator = Evaluator(settings.episode, threads=pool.threads, pool=pool)
+    return evaluator, pool.close
+
+
 class OldFormat(Exception):
     pass
 
@@ -352,9 +387,10 @@ class Progress:
 
 def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | None = None,
            resume: bool = False, force: bool = False, progress: bool = True,
-           warn=None) -> dict:
+           warn=None, backend: Backend | None = None) -> dict:
     """Run (or resume) the experiment in ``run_dir``; returns a summary. With ``resume``,
-    ``settings`` may be None (the run's own) or must equal the run's. The creature's warnings
+    ``settings`` may be None (the run's own) or must equal the run's. ``backend`` (default
+    local) and ``threads`` (on Ray: per actor, default 1) change no result. The creature's warnings
     (``creature_warnings``) go to run.log and, before the first generation, to ``warn``."""
     run_dir = Path(run_dir)
     if resume:
@@ -371,12 +407,25 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         log(line)
         if warn is not None:
             warn(line)
-    generations = settings.run.generations
-    kind, label = settings.optimizer.kind, optimizer_label(settings)
     opt = make_optimizer(settings)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
-    evaluator = Evaluator(settings.episode, threads=threads)
+    evaluator, release = make_evaluator(settings, threads, backend)
+    try:
+        summary = _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads,
+                               progress)
+    except ClusterLost:
+        raise  # the cluster is gone: releasing it could hang
+    except BaseException:
+        release()
+        raise
+    release()
+    return summary
+
+
+def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads, progress):
+    generations = settings.run.generations
+    kind, label = settings.optimizer.kind, optimizer_label(settings)
     history = np.zeros((0, COLUMNS))
     elapsed, evaluations = 0.0, 0
     if resume:
@@ -397,8 +446,10 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         log(f"start: {generations} generations, optimizer {label}, population "
             f"{settings.population or 'the library default'}, seed {settings.run.seed}")
     _write_history(run_dir, history)  # drops rows past the checkpoint
-    log(f"threads {evaluator.threads}; genome of {evaluator.genome_size} genes; "
-        f"{evaluator.nstep} physics steps an episode")
+    where = ("local" if evaluator.pool is None else
+             f"ray: {len(evaluator.pool.actors)} actors on {evaluator.pool.where}")
+    log(f"backend {where}; threads {evaluator.threads}; genome of {evaluator.genome_size} "
+        f"genes; {evaluator.nstep} physics steps an episode")
     bar = Progress(generations, len(history), progress, label)
     eval_time = total_time = 0.0
     try:
@@ -407,12 +458,22 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                 t0 = time.perf_counter()
                 population = opt.ask()
                 t1 = time.perf_counter()
-                if lights is None:
-                    result = evaluator.evaluate(population)
-                else:
-                    result = evaluator.evaluate_multi(
-                        population, lights.for_generation(),
-                        reuse=not settings.task.resample_lights)
+                try:
+                    if lights is None:
+                        result = evaluator.evaluate(population)
+                    else:
+                        result = evaluator.evaluate_multi(
+                            population, lights.for_generation(),
+                            reuse=not settings.task.resample_lights)
+                except Exception as err:
+                    from aquaevo.distributed import RayLost
+
+                    if isinstance(err, RayLost):
+                        log(f"generation {g}: {err}")
+                        raise ClusterLost(f"{err}; the {len(history)} generations done are "
+                                          f"kept: continue with aquaevo evolve --resume "
+                                          f"{run_dir} (locally, or on Ray)") from None
+                    raise
                 t2 = time.perf_counter()
                 before = opt.best_fitness
                 opt.tell(result.fitness)

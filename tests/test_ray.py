@@ -1,0 +1,278 @@
+"""Evaluation and sweeps on real Ray, started by the tests on 127.0.0.1 and stopped after: the
+same history as the local backend, a killed worker costs time not results, a lost cluster ends the
+run with one line and --resume continues it, bad addresses and impossible requests are refused at
+once, an actor of another build is refused; `aquaevo sweep` locally and on Ray."""
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aquaevo.run import read_history
+
+pytest.importorskip("ray")
+
+SMALL = """
+[ga]
+population = 8
+elite = 2
+parents = 2
+random = 2
+[task]
+steps = {steps}
+[run]
+generations = {generations}
+"""
+ENV = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+ENV.pop("RAY_ADDRESS", None)
+
+
+def config(tmp_path, steps=60, generations=4, name="small"):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(SMALL.format(steps=steps, generations=generations))
+    return path
+
+
+def aquaevo(*args, check=True, env=ENV, **kw):
+    out = subprocess.run([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
+                         capture_output=True, text=True, env=env, **kw)
+    if check and out.returncode != 0:
+        raise AssertionError(out.stderr + out.stdout)
+    return out
+
+
+def columns(run_dir):
+    """All of the history but elapsed_s."""
+    return np.delete(read_history(Path(run_dir)), 5, axis=1)
+
+
+def descendants(pid: int) -> list[int]:
+    """The process ids below pid (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(d.name))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
+def cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def rows(run_dir: Path) -> int:
+    try:
+        return len((run_dir / "history.csv").read_text().splitlines()) - 1
+    except FileNotFoundError:
+        return 0
+
+
+def start(args, run_dir):
+    return subprocess.Popen([sys.executable, "-m", "aquaevo.cli", *map(str, args)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+
+
+def wait_rows(proc, run_dir, n, limit=120):
+    deadline = time.time() + limit
+    while proc.poll() is None and rows(run_dir) < n and time.time() < deadline:
+        time.sleep(0.05)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("ref")
+    cfg = config(tmp, steps=120, generations=12)
+    aquaevo("evolve", "--config", cfg, "--out", tmp / "local", "--quiet")
+    return cfg, tmp / "local"
+
+
+def test_the_ray_backend_gives_the_local_history_whatever_the_actors(reference, tmp_path):
+    cfg, local = reference
+    out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ray", "--backend", "ray")
+    assert np.array_equal(columns(tmp_path / "ray"), columns(local))
+    assert "backend ray: 2 actors on this process's own Ray (127.0.0.1)" in (
+        tmp_path / "ray" / "run.log").read_text()
+    assert "generation 12/12" in out.stdout
+    # one actor of two threads, resumed locally half-way: still the same history
+    half = tmp_path / "half"
+    text = cfg.read_text().replace("generations = 12", "generations = 6")
+    (tmp_path / "half.toml").write_text(text)
+    aquaevo("evolve", "--config", tmp_path / "half.toml", "--out", half, "--backend", "ray",
+            "--ray-actors", 1, "--threads", 2, "--quiet")
+    cfg_text = (half / "config.toml").read_text().replace("generations = 6", "generations = 12")
+    (half / "config.toml").write_text(cfg_text)
+    aquaevo("evolve", "--resume", half, "--quiet")
+    assert np.array_equal(columns(half), columns(local))
+    assert not [p for p in os.popen("pgrep -f gcs_server").read().split()
+                if str(tmp_path) in cmdline(int(p))]
+
+
+def test_a_killed_ray_worker_costs_time_not_results(reference, tmp_path):
+    cfg, local = reference
+    run = tmp_path / "run"
+    proc = start(["evolve", "--config", cfg, "--out", run, "--backend", "ray", "--quiet"], run)
+    killed = 0
+    for target in (2, 5, 8):  # kill an actor process in the middle of three generations
+        wait_rows(proc, run, target)
+        time.sleep(0.05)
+        workers = [p for p in descendants(proc.pid) if "_Worker" in cmdline(p)]
+        if proc.poll() is None and workers:
+            os.kill(workers[0], signal.SIGKILL)
+            killed += 1
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert killed >= 2
+    assert np.array_equal(columns(run), columns(local))
+
+
+def test_a_lost_cluster_ends_the_run_with_one_line_and_resume_continues(reference, tmp_path):
+    cfg, local = reference
+    run = tmp_path / "run"
+    proc = start(["evolve", "--config", cfg, "--out", run, "--backend", "ray", "--quiet"], run)
+    wait_rows(proc, run, 3)
+    cluster = [p for p in descendants(proc.pid)]
+    assert cluster, "the run's own Ray has no processes?"
+    lost_at = time.time()
+    for p in cluster:  # the whole cluster: control store, raylet, workers
+        try:
+            os.kill(p, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    out, err = proc.communicate(timeout=120)
+    assert time.time() - lost_at < 60
+    assert proc.returncode == 2
+    ours = [line for line in err.splitlines() if line.startswith("aquaevo evolve:")]
+    assert len(ours) == 1 and "lost the Ray cluster" in ours[0] and "--resume" in ours[0], err
+    assert "Traceback" not in err
+    done = rows(run)
+    assert 3 <= done < 12
+    aquaevo("evolve", "--resume", run, "--quiet")  # locally
+    assert np.array_equal(columns(run), columns(local))
+
+
+@pytest.mark.parametrize(("flags", "message"), [
+    (["--backend", "ray", "--ray-address", "127.0.0.1:1"], "no Ray cluster answers at 127.0.0.1:1"),
+    (["--backend", "ray", "--ray-address", "nowhere"], "is not HOST:PORT"),
+    (["--backend", "ray", "--ray-address", "ray://127.0.0.1:10001"], "Ray Client addresses"),
+    (["--ray-actors", "2"], "--ray-address and --ray-actors need --backend ray"),
+    (["--backend", "ray", "--ray-actors", str((os.cpu_count() or 1) + 1)],
+     f"need {(os.cpu_count() or 1) + 1} CPUs, but the cluster at this process's own Ray"),
+])
+def test_bad_addresses_and_impossible_requests_are_refused_at_once(tmp_path, flags, message):
+    t = time.time()
+    out = aquaevo("evolve", "--config", config(tmp_path), "--out", tmp_path / "r", *flags,
+                  check=False)
+    assert out.returncode == 2 and message in out.stderr, out.stderr
+    ours = [line for line in out.stderr.splitlines() if line.startswith("aquaevo evolve:")]
+    assert len(ours) == 1 and "Traceback" not in out.stderr
+    assert time.time() - t < 60
+    assert not (tmp_path / "r" / "history.csv").exists() or rows(tmp_path / "r") == 0
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_joining_a_cluster_and_refusing_an_actor_of_another_build(reference, tmp_path):
+    """A cluster started with `ray start` (its workers import this build); a driver whose
+    plugins differ by one byte is refused; this build's driver joins and gets the same history."""
+    cfg, local = reference
+    ray_bin = Path(sys.executable).with_name("ray")
+    port = _free_port()
+    # on the loopback address, without Ray's token authentication (the test's own cluster)
+    env = {**ENV, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled"}
+    subprocess.run([ray_bin, "start", "--head", f"--port={port}", "--num-cpus=2",
+                    "--include-dashboard=false", "--disable-usage-stats"], env=env, check=True,
+                   capture_output=True, timeout=120)
+    try:
+        address = f"127.0.0.1:{port}"
+        other = tmp_path / "other"
+        src = Path(__file__).resolve().parents[1] / "src" / "aquaevo"
+        shutil.copytree(src, other / "aquaevo")
+        for lib in (other / "aquaevo").glob("*/_plugin*.so"):
+            with open(lib, "ab") as f:
+                f.write(b"\0")  # another build: the same code, other bytes
+        env_other = {**env, "PYTHONPATH": str(other)}
+        out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "r", "--backend", "ray",
+                      "--ray-address", address, check=False, env=env_other)
+        assert out.returncode == 2 and "runs another build of aquaevo" in out.stderr, out.stderr
+        ok = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ok", "--backend", "ray",
+                     "--ray-address", address, "--quiet", env=env)
+        assert ok.returncode == 0
+        assert np.array_equal(columns(tmp_path / "ok"), columns(local))
+    finally:
+        subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True, timeout=120)
+
+
+def test_local_commands_do_not_import_ray(tmp_path):
+    code = ("import sys, aquaevo.cli as c; rc = c.main(['evolve', '--config', sys.argv[1], "
+            "'--out', sys.argv[2], '--quiet']); assert rc == 0; "
+            "assert 'ray' not in sys.modules, 'ray imported'; print('ok')")
+    out = subprocess.run([sys.executable, "-c", code, str(config(tmp_path, generations=1)),
+                          str(tmp_path / "r")], capture_output=True, text=True, env=ENV)
+    assert out.returncode == 0 and "ok" in out.stdout, out.stderr
+
+
+def test_sweep_locally_and_on_ray(tmp_path):
+    a = config(tmp_path, steps=40, generations=3, name="alpha")
+    b = tmp_path / "beta.toml"
+    b.write_text(a.read_text() + '[water]\ndrag = "projected"\n')
+    out = tmp_path / "local"
+    res = aquaevo("sweep", "--config", a, "--config", b, "--seeds", "0,2-3", "--out", out)
+    names = sorted(p.name for p in out.glob("*-seed*"))
+    assert names == [f"{c}-seed{s}" for c in ("alpha", "beta") for s in (0, 2, 3)]
+    for name in names:
+        assert (out / name / "analysis.json").exists() and rows(out / name) == 3
+    lines = (out / "summary.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[:3] == ["config", "seed", "fitness"] and "wave.frequency_hz" in head
+    assert len(lines) == 1 + 6 and lines[1].startswith("alpha,0,")
+    md = (out / "summary.md").read_text()
+    assert "| **alpha** | **median** |" in md and "| **beta** | **median** |" in md
+    assert "alpha-seed0: ran" in res.stdout
+    # a sweep run again keeps what is finished and resumes what is not
+    cfg = out / "beta-seed3" / "config.toml"
+    cfg.write_text(cfg.read_text().replace("generations = 3", "generations = 4"))
+    b.write_text(b.read_text().replace("generations = 3", "generations = 4"))
+    again = aquaevo("sweep", "--config", a, "--config", b, "--seeds", "0,2-3", "--out", out)
+    assert "alpha-seed0: kept" in again.stdout and "beta-seed3: resumed" in again.stdout
+    assert rows(out / "beta-seed3") == 4
+    # on Ray, side by side: the same histories
+    ray_out = tmp_path / "ray"
+    aquaevo("sweep", "--config", a, "--seeds", "2-3", "--out", ray_out, "--backend", "ray",
+            "--quiet")
+    for s in (2, 3):
+        assert np.array_equal(columns(ray_out / f"alpha-seed{s}"), columns(out / f"alpha-seed{s}"))
+    # a failing run: the others go on, the exit status says which
+    (ray_out / "alpha-seed3" / "checkpoint.npz").write_bytes(b"garbage")
+    (ray_out / "alpha-seed3" / "checkpoint.prev.npz").write_bytes(b"garbage")
+    cfg3 = ray_out / "alpha-seed3" / "config.toml"
+    cfg3.write_text(cfg3.read_text().replace("generations = 3", "generations = 5"))
+    bad = aquaevo("sweep", "--config", a, "--seeds", "2-3", "--out", ray_out, check=False)
+    assert bad.returncode == 1 and "1 run(s) failed: alpha-seed3" in bad.stderr
+    # two configs with one stem are refused
+    (tmp_path / "x").mkdir()
+    shutil.copy(a, tmp_path / "x" / "alpha.toml")
+    dup = aquaevo("sweep", "--config", a, "--config", tmp_path / "x" / "alpha.toml",
+                  "--seeds", "0", "--out", tmp_path / "dup", check=False)
+    assert dup.returncode == 2 and "two configs have the stem 'alpha'" in dup.stderr
