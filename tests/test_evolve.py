@@ -127,10 +127,13 @@ def test_same_seed_same_history_across_reruns_and_threads(tmp_path):
 @pytest.mark.parametrize("lights", [
     "", "[task]\nn_lights = 2\nresample_lights = true\n",
     '[optimizer]\nkind = "sep-cmaes"\n[cmaes]\npopulation = 8\nrestarts = 1\n[task]\n',
-    '[optimizer]\nkind = "nevergrad"\n[nevergrad]\npopulation = 8\n[task]\n'],
-    ids=["one_light", "resampled_lights", "sep_cmaes", "nevergrad_de"])
+    '[optimizer]\nkind = "nevergrad"\n[nevergrad]\npopulation = 8\n[task]\n',
+    # full CMA-ES: its 66 MB state is checkpointed every 9th generation only
+    '[optimizer]\nkind = "cmaes"\n[cmaes]\npopulation = 8\n[task]\n'],
+    ids=["one_light", "resampled_lights", "sep_cmaes", "nevergrad_de", "full_cmaes"])
 def test_resume_after_kill_9_at_random_moments_equals_an_uninterrupted_run(tmp_path, lights):
-    cfg = small_config(tmp_path, steps=120, generations=120)
+    # the other optimizers' cases are shorter (their generations cost more bookkeeping)
+    cfg = small_config(tmp_path, steps=120, generations=40 if "optimizer" in lights else 120)
     if lights:  # the lights' own random stream, drawn anew every generation, survives kill -9;
         # so does every optimizer's state
         cfg.write_text(cfg.read_text().replace("[task]\n", lights))

@@ -92,11 +92,28 @@ def test_diverged_individuals_reach_the_library_finite_and_never_become_the_best
         assert np.all(np.isfinite(opt.ask()))
 
 
-def test_finite_fitness_is_worse_than_every_finite_value():
+def test_finite_fitness_is_worse_than_every_finite_value_told_so_far():
     f = finite_fitness(np.array([3.0, np.inf, -2.0, np.nan, -np.inf]))
     assert np.all(np.isfinite(f)) and f[0] == 3.0 and f[2] == -2.0
     assert f[1] == f[3] == f[4] > 3.0
-    assert np.all(finite_fitness(np.array([np.inf, np.inf])) == 1.0)
+    # a batch all diverged is still told worse than what came before (e.g. a DE parent)
+    assert np.all(finite_fitness(np.array([np.inf, np.inf]), worst_told=5000.0) > 5000.0)
+    assert np.all(finite_fitness(np.array([np.inf]), worst_told=1e31) > 1e31)
+
+
+def test_a_sequential_nevergrad_optimizer_never_prefers_a_diverged_candidate():
+    """OnePlusOne (population 1) on 1000 + sphere, diverging wherever x[0] > 0.5: each batch is
+    one candidate, so a diverged one is all its batch, yet it must never look best."""
+    opt = make("nevergrad", n=4, optimizer="OnePlusOne", population=1)
+
+    def f(x):
+        v = 1000 + sphere(x)
+        v[x[:, 0] > 0.5] = np.inf
+        return v
+
+    run(opt, 300, f)
+    rec = opt.opt.provide_recommendation().value
+    assert rec[0] <= 0.5 and opt.best_genome[0] <= 0.5
 
 
 def test_ipop_restart_doubles_the_population_when_pycma_says_stop():
@@ -109,6 +126,30 @@ def test_ipop_restart_doubles_the_population_when_pycma_says_stop():
         opt.tell(flat(x))
     assert opt.restarts_done == 2 and sizes[0] == 6 and sizes[-1] == 24
     assert sorted(set(sizes)) == [6, 12, 24]
+
+
+def test_restarts_survive_a_state_round_trip_every_generation():
+    """Saved and loaded (through the checkpoint's own JSON + arrays split) at every generation,
+    across two IPOP restarts: the same asks as never interrupted."""
+    import json
+
+    def fitness(x):  # flat for a while: pycma stops, and the restarts follow
+        return np.zeros(len(x)) if len(x) < 24 else sphere(x)
+
+    a = make("sep-cmaes", n=6, restarts=2, population=6)
+    b = make("sep-cmaes", n=6, restarts=2, population=6)
+    for _ in range(16):
+        xa, xb = a.ask(), b.ask()
+        assert np.array_equal(xa, xb)
+        a.tell(fitness(xa))
+        b.tell(fitness(xb))
+        state = b.state_dict()
+        plain = json.loads(json.dumps({k: v for k, v in state.items()
+                                       if not isinstance(v, np.ndarray)}))
+        b = make("sep-cmaes", n=6, seed=99, restarts=2, population=6)  # state, not seed
+        b.load_state_dict({**plain, **{k: v.copy() for k, v in state.items()
+                                       if isinstance(v, np.ndarray)}})
+    assert a.restarts_done == b.restarts_done == 2
 
 
 def test_settings_are_checked():
@@ -124,6 +165,13 @@ def test_settings_are_checked():
         NevergradSettings(optimizer="DEE").check()
     with pytest.raises(ValueError, match="nevergrad.population must be an integer >= 1"):
         NevergradSettings(population=0)
+    # names that fail on this machine are refused before a run, in one line
+    for name in ("AXP", "BayesOptimBO", "DS9"):
+        with pytest.raises(ValueError) as err:
+            NevergradSettings(optimizer=name, population=2).check()
+        text = str(err.value)
+        assert f"nevergrad.optimizer {name!r}" in text and "\n" not in text, text
+        assert "cannot run here" in text or "is sequential" in text
 
 
 def test_the_shipped_recipe_sets_only_the_optimizer_and_the_generations():

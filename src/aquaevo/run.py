@@ -102,8 +102,22 @@ def optimizer_label(settings: Settings) -> str:
     return f"nevergrad {settings.nevergrad.optimizer}" if kind == "nevergrad" else kind
 
 
+def library_versions() -> dict:
+    """The optimizer libraries' versions (their pickled states are read by the same versions)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("cma", "nevergrad"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
 def versions() -> dict:
     return {"aquaevo": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            **{k: v for k, v in library_versions().items() if v},
             "python": platform.python_version(), "platform": platform.platform()}
 
 
@@ -156,7 +170,8 @@ class Checkpoint:
 def save_checkpoint(run_dir: Path, ck: Checkpoint) -> None:
     plain = {k: v for k, v in ck.state.items() if not isinstance(v, np.ndarray)}
     arrays = {f"opt.{k}": v for k, v in ck.state.items() if isinstance(v, np.ndarray)}
-    meta = {"format": FORMAT, "optimizer": ck.kind, "state": plain, "elapsed": ck.elapsed}
+    meta = {"format": FORMAT, "optimizer": ck.kind, "state": plain, "elapsed": ck.elapsed,
+            "libraries": library_versions()}
     if ck.lights is not None:
         meta["lights"] = ck.lights
     if ck.cache is not None:
@@ -184,6 +199,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
             meta = json.loads(str(z["meta"]))
             if meta.get("format", 1) != FORMAT:
                 raise OldFormat
+            saved_libs = meta.get("libraries", {})
             state = dict(meta["state"])
             state.update({k[4:]: z[k] for k in z.files if k.startswith("opt.")})
             cache = None
@@ -193,10 +209,20 @@ def load_checkpoint(path: Path) -> Checkpoint:
             history = z["history"]
         if history.ndim != 2 or history.shape[1] != COLUMNS:
             raise ValueError("history has the wrong shape")
+        if meta["optimizer"] in PICKLED:
+            library = PICKLED[meta["optimizer"]]
+            now = library_versions()[library]
+            if saved_libs.get(library) != now:
+                raise OldCheckpoint(
+                    f"{path} holds a {library} {saved_libs.get(library)} optimizer state, but "
+                    f"{library} {now} is installed: install {library}=="
+                    f"{saved_libs.get(library)} to resume this run")
         return Checkpoint(meta["optimizer"], state, history, float(meta["elapsed"]),
                           meta.get("lights"), cache)
+    except OldCheckpoint:
+        raise
     except OldFormat:
-        raise RunError(f"{path} was written by an aquaevo from before history.csv's "
+        raise OldCheckpoint(f"{path} was written by an aquaevo from before history.csv's "
                        f"'evaluations' column (checkpoint format 1): it cannot be resumed, "
                        f"since its evaluations so far are unknown; replay, report and analyze "
                        f"still read the run") from None
@@ -241,8 +267,26 @@ def make_evaluator(settings: Settings, threads: int | None, backend: Backend | N
     return evaluator, pool.close
 
 
+CHECKPOINT_BYTES = 8 << 20  # an optimizer state up to this size is saved every generation
+
+
+def checkpoint_every(state_bytes: int) -> int:
+    """Generations between checkpoints: 1, or for a large optimizer state (full CMA-ES keeps two
+    n x n matrices: 66 MB at 2,033 genes) one checkpoint per CHECKPOINT_BYTES of it, so that
+    writing it stays a small part of the time. A resume recomputes the generations after the
+    last checkpoint, identically (evaluation is deterministic)."""
+    return max(1, math.ceil(state_bytes / CHECKPOINT_BYTES))
+
+
 class OldFormat(Exception):
     pass
+
+
+class OldCheckpoint(RunError):
+    """A checkpoint that this installation cannot continue (its format or library versions)."""
+
+
+PICKLED = {"cmaes": "cma", "sep-cmaes": "cma", "nevergrad": "nevergrad"}  # kind -> library
 
 
 class RunLog:
@@ -334,7 +378,7 @@ def newest_checkpoint(run_dir: Path, log: RunLog, kind: str) -> Checkpoint | Non
         try:
             ck = load_checkpoint(path)
         except RunError as err:
-            if "format 1" in str(err):
+            if isinstance(err, OldCheckpoint):
                 raise
             errors.append(str(err))
             log(f"warning: {err}")
@@ -431,7 +475,11 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
     if resume:
         ck = newest_checkpoint(run_dir, log, kind)
         if ck is not None:
-            opt.load_state_dict(ck.state)
+            try:
+                opt.load_state_dict(ck.state)
+            except Exception as err:  # a pickle of other code, or a garbled state
+                raise RunError(f"cannot restore the optimizer's state from the checkpoint of "
+                               f"{run_dir} ({type(err).__name__}: {err})") from None
             history, elapsed, evaluations = ck.history, ck.elapsed, ck.evaluations
             if lights is not None and ck.lights is not None:
                 lights.load_state_dict(ck.lights)
@@ -451,6 +499,7 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
     log(f"backend {where}; threads {evaluator.threads}; genome of {evaluator.genome_size} "
         f"genes; {evaluator.nstep} physics steps an episode")
     bar = Progress(generations, len(history), progress, label)
+    state_bytes = 0
     eval_time = total_time = 0.0
     try:
         with open(run_dir / HISTORY, "a") as hist:
@@ -485,9 +534,14 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
                     _write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
                 history = np.vstack([history, row])
                 elapsed = row[5]
-                save_checkpoint(run_dir, Checkpoint(
-                    kind, opt.state_dict(), history, elapsed,
-                    None if lights is None else lights.state_dict(), evaluator.cache_state()))
+                if (g + 1) % checkpoint_every(state_bytes) == 0 or g + 1 == generations:
+                    state = opt.state_dict()
+                    state_bytes = sum(v.nbytes for v in state.values()
+                                      if isinstance(v, np.ndarray))
+                    save_checkpoint(run_dir, Checkpoint(
+                        kind, state, history, elapsed,
+                        None if lights is None else lights.state_dict(),
+                        evaluator.cache_state()))
                 t3 = time.perf_counter()
                 eval_time += t2 - t1
                 total_time += t3 - t0

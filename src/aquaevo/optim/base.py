@@ -43,15 +43,20 @@ class OptimizerSettings:
         return SECTION[self.kind]
 
 
-def finite_fitness(fitness: np.ndarray) -> np.ndarray:
+DIVERGED = 1e30  # what a diverged genome is told: finite, beyond any fitness of this project
+
+
+def finite_fitness(fitness: np.ndarray, worst_told: float = -math.inf) -> np.ndarray:
     """The fitness a library is told: NaN and +-inf (diverged) become one finite value worse
-    than every finite one of the batch (libraries rank; several need finite values)."""
+    than every finite value told so far (``worst_told``) and of this batch: ``DIVERGED``, or
+    beyond the largest finite value if that is larger. (Libraries rank, some against points told
+    generations before, and several need finite numbers.)"""
     fitness = np.asarray(fitness, dtype=np.float64)
     ok = np.isfinite(fitness)
     if ok.all():
         return fitness
-    worst = float(fitness[ok].max()) if ok.any() else 0.0
-    return np.where(ok, fitness, worst + abs(worst) + 1.0)
+    worst = max([worst_told, *fitness[ok].tolist()])
+    return np.where(ok, fitness, max(DIVERGED, worst + abs(worst) + 1.0))
 
 
 class BestTracker:
@@ -61,6 +66,15 @@ class BestTracker:
     best_fitness: float = math.inf
     best_generation: int = -1
     generation: int = 0
+    worst_told: float = -math.inf  # the largest finite fitness told so far
+
+    def _told(self, fitness: np.ndarray) -> np.ndarray:
+        """What the library is told for ``fitness`` (and the worst so far updated)."""
+        told = finite_fitness(fitness, self.worst_told)
+        finite = fitness[np.isfinite(fitness)]
+        if len(finite):
+            self.worst_told = max(self.worst_told, float(finite.max()))
+        return told
 
     @property
     def best(self) -> tuple[np.ndarray | None, float]:
@@ -76,13 +90,14 @@ class BestTracker:
 
     def _best_state(self) -> dict:
         return {"generation": self.generation, "best_fitness": self.best_fitness,
-                "best_generation": self.best_generation,
+                "best_generation": self.best_generation, "worst_told": self.worst_told,
                 "best_genome": None if self.best_genome is None else self.best_genome.copy()}
 
     def _load_best(self, state: dict) -> None:
         self.generation = int(state["generation"])
         self.best_fitness = float(state["best_fitness"])
         self.best_generation = int(state["best_generation"])
+        self.worst_told = float(state.get("worst_told", -math.inf))
         best = state.get("best_genome")
         self.best_genome = (None if best is None or best.size == 0
                             else np.asarray(best, dtype=np.float64).copy())

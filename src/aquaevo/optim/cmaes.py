@@ -13,8 +13,9 @@ state is neither read nor changed). Diverged (+inf) fitness reaches pycma as a f
 
 ``kind = "sep-cmaes"`` is pycma's diagonal covariance (``CMA_diagonal``, Ros & Hansen 2008, with
 its larger learning rates): O(n) memory and time a sample. Full ``cmaes`` stores n x n matrices
-and decomposes them: refused above ``MAX_FULL_GENES`` genes (at 2,500: matrices of 50 MB, ~0.1 s
-of linear algebra a generation on 2 cores; an eel's 4,563 genes would take 0.4 s and 0.5 GB).
+and decomposes them: refused above ``MAX_FULL_GENES`` genes (at 2,500: two matrices of 50 MB
+each, C and its eigenvectors B, both in every checkpoint; ~0.1 s of linear algebra a generation on
+2 cores; an eel's 4,563 genes: 0.4 s and 2 x 166 MB).
 
 State: the pycma object, our generator and counters, pickled (protocol 5) as one byte array.
 """
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aquaevo.optim.base import BestTracker, Sampler, check_fitness, finite_fitness
+from aquaevo.optim.base import BestTracker, Sampler, check_fitness
 
 MAX_FULL_GENES = 2500
 
@@ -113,7 +114,7 @@ class CMAES(BestTracker):
             raise RuntimeError("tell() before ask()")
         fitness = check_fitness(fitness, len(self._asked))
         self._track(np.array(self._asked, dtype=np.float64), fitness)
-        self.es.tell(self._asked, finite_fitness(fitness).tolist())
+        self.es.tell(self._asked, self._told(fitness).tolist())
         self._asked = None
         self.generation += 1
         if self.restarts_done < self.settings.restarts and self.stopped():
