@@ -1,30 +1,20 @@
 #!/usr/bin/env bash
 # The reproduction study of docs/results.md: the paper's full experiment with each drag reading
-# (pressure on seeds 0-9, projected on seeds 0-4), then `aquaevo analyze` of every elite and the
-# summary figures. Unfinished runs resume when the script is run again.
+# (pressure on seeds 0-9, projected on seeds 0-4), each elite analysed (`aquaevo sweep`), then the
+# summary figures. Unfinished runs resume when the script is run again; finished ones are kept.
 # Usage: bash benchmarks/study.sh [OUT_DIR]   (default runs/study)
-# PRESSURE_SEEDS / PROJECTED_SEEDS override the seed lists.
+# PRESSURE_SEEDS / PROJECTED_SEEDS override the seeds (a sweep SPEC, e.g. 0-9 or 0,3,7-9);
+# BACKEND=ray runs them side by side on Ray (see docs/scale.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/study}
 bin=${AQUAEVO:-.venv/bin/aquaevo}
 py=${PYTHON:-.venv/bin/python}
 mkdir -p "$out"
-declare -A seeds=([pressure]="${PRESSURE_SEEDS:-0 1 2 3 4 5 6 7 8 9}"
-                  [projected]="${PROJECTED_SEEDS:-0 1 2 3 4}")
-for drag in pressure projected; do
-  printf '[water]\ndrag = "%s"\n' "$drag" > "$out/$drag.toml"
-  for seed in ${seeds[$drag]}; do
-    run="$out/$drag-seed$seed"
-    if [[ -f "$run/history.csv" && -f "$run/checkpoint.npz" ]]; then
-      "$bin" evolve --resume "$run" --quiet
-    else
-      "$bin" evolve --config "$out/$drag.toml" --seed "$seed" --out "$run" --quiet
-    fi
-  done
-done
-for run in "$out"/*-seed*/; do
-  [[ -f "$run/analysis.json" && "$run/analysis.json" -nt "$run/elite.npz" ]] ||
-    "$bin" analyze "$run" --json > "$run/analysis.json"
-done
+printf '[water]\ndrag = "pressure"\n' > "$out/pressure.toml"
+printf '[water]\ndrag = "projected"\n' > "$out/projected.toml"
+"$bin" sweep --config "$out/pressure.toml" --seeds "${PRESSURE_SEEDS:-0-9}" --out "$out" \
+  --backend "${BACKEND:-local}" --quiet
+"$bin" sweep --config "$out/projected.toml" --seeds "${PROJECTED_SEEDS:-0-4}" --out "$out" \
+  --backend "${BACKEND:-local}" --quiet
 "$py" benchmarks/study_summary.py "$out"

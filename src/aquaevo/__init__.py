@@ -18,3 +18,18 @@ __version__ = "0.1.0"
 load_plugins()
 
 __all__ = ["__version__", "load_plugins", "plugin_library_path"]
+
+
+def _register_gymnasium() -> None:
+    """The Gymnasium ids (aquaevo/Flatfish-v0, ...; aquaevo.envs), when gymnasium is installed
+    (``import aquaevo`` does not need it)."""
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is None:
+        return
+    from aquaevo.envs import register
+
+    register()
+
+
+_register_gymnasium()

@@ -27,6 +27,8 @@ KEYS = (
     "bare_steps_per_s", "water_steps_per_s", "builtin_fluid_steps_per_s",
     "closed_loop_steps_per_s", "ratio_closed_loop_to_bare", "episodes_per_s", "threads",
     "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s", "bare_limit_seconds",
+    "gymnasium_vector_steps_per_s", "gymnasium_sync_vector_steps_per_s",
+    "gymnasium_physics_limit_steps_per_s",
 )
 
 
@@ -103,6 +105,35 @@ def gymnasium_swimmer_steps_per_s(steps: int = 3000) -> float | None:
     return rate
 
 
+def gymnasium_vector_rates(threads: int, num_envs: int = 64, steps: int = 150,
+                           repeats: int = 2) -> dict:
+    """Env steps/s (control steps, summed over the sub-envs) of ``aquaevo/Flatfish-v0`` under
+    random actions: ours (one mujoco.batch, all threads) and Gymnasium's SyncVectorEnv of the same
+    env, N = 64 each (None without gymnasium)."""
+    try:
+        import gymnasium
+    except ImportError:
+        return {"ours": None, "sync": None}
+    import aquaevo.envs  # noqa: F401  (the ids)
+
+    out = {}
+    for name, kwargs in (("ours", {"threads": threads}),
+                         ("sync", {"vectorization_mode": "sync"})):
+        env = gymnasium.make_vec("aquaevo/Flatfish-v0", num_envs=num_envs, **kwargs)
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(-1, 1, (steps, *env.action_space.shape))
+        env.reset(seed=0)
+        best = np.inf
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for a in actions:
+                env.step(a)
+            best = min(best, time.perf_counter() - start)
+        env.close()
+        out[name] = num_envs * steps / best
+    return out
+
+
 def paper_episodes(generations: int = 500, population: int = 20, elite: int = 5) -> int:
     """Episodes a run evaluates when unchanged elites keep their fitness: the whole first
     population, then the population less the elite every later generation."""
@@ -142,6 +173,7 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         evaluator.evaluate(genomes, reuse=False)
         best = min(best, time.perf_counter() - start)
     episodes_per_s = population / best
+    vec = gymnasium_vector_rates(threads)
     return {
         "bare_steps_per_s": rates["bare"],
         "water_steps_per_s": rates["water"],
@@ -155,6 +187,11 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         # the floor: the experiment's physics steps at the bare model's rate on every thread
         # (same timestep and disabled stages, no water, no brain, perfect thread scaling)
         "bare_limit_seconds": paper_episodes() * nstep / (rates["bare"] * threads),
+        "gymnasium_vector_steps_per_s": vec["ours"],
+        "gymnasium_sync_vector_steps_per_s": vec["sync"],
+        # control steps/s of the bare engine on every thread: the most any env could give
+        "gymnasium_physics_limit_steps_per_s": (
+            None if vec["ours"] is None else rates["bare"] * threads / settings.physics.substeps),
         "timestep_s": settings.physics.timestep,
         "steps_per_episode": nstep,
     }
@@ -180,6 +217,11 @@ def format_bench(r: dict) -> str:
         f"{r['bare_limit_seconds']:.0f} s)",
         f"peer: Gymnasium Swimmer-v5, random actions: {rate('gymnasium_swimmer_steps_per_s')} "
         "physics steps/s",
+        "Gymnasium env steps/s (control steps), aquaevo/Flatfish-v0, 64 envs, random actions:",
+        f"  ours (one mujoco.batch)                {rate('gymnasium_vector_steps_per_s')}",
+        f"  Gymnasium SyncVectorEnv                {rate('gymnasium_sync_vector_steps_per_s')}",
+        f"  physics limit (bare x threads / substeps) "
+        f"{rate('gymnasium_physics_limit_steps_per_s')}",
     ]
     return "\n".join(lines)
 

@@ -251,6 +251,8 @@ class Recording:
     positive_work: np.ndarray  # (T,) J, sum over physics steps so far of max(0, servo power) dt
     mass: float  # kg, the creature's
     water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
+    outputs: np.ndarray | None = None  # (T, 2 nact): the network's raw outputs at each control
+    # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
 
     def light_distance(self, light) -> np.ndarray:
         """(T,) m: the mean distance of the sensors to ``light``, at every control step (what
@@ -280,7 +282,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega", "command", "com", "tip",
-                           "positive_work")}
+                           "positive_work", "outputs")}
     forces = []
     root = bodies[0]
     if s.creature.tip_site is not None:
@@ -310,6 +312,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["target"].append(st[sl["target"]].copy())
         out["R"].append(st[sl["R"]].copy())
         out["Omega"].append(st[sl["Omega"]].copy())
+        out["outputs"].append(st[sl["out"]].copy())
         out["command"].append(data.ctrl[:n].copy())
         if water_forces:
             from aquaevo.water.reference import reference_wrenches

@@ -17,6 +17,9 @@
 // (userdata):
 //   [W1 (n_in*n_hidden, row-major), b1 (n_hidden, if biases), W2 (n_hidden*n_out), b2 (n_out, if
 //    biases), phi (n_act)]
+// With the config key `external` = 1 the network is outside (a Gymnasium agent's policy): userdata
+// holds [out (n_out, the network's outputs in [-1, 1], interleaved R, Omega per actuator), phi
+// (n_act)], and everything else (inputs, mapping, oscillators, guard, fitness) is the same code.
 //
 // All per-episode state lives in plugin_state, so that mujoco.batch (whose simulations share
 // plugin_data) and mj_getState/mj_setState see it.  A control step computes "pending" values from
@@ -33,6 +36,9 @@
 //   6 ticks       number of control steps evaluated (pending)
 //   7 .. 7+n      committed phases;   7+n .. 7+2n pending phases
 //   7+2n ..       R (n), Omega (n), target (n) of the current control step
+//   7+5n          dist: the current control step's term of eq. (4), sum_j |light - sensor_j|
+//   7+5n+1 ..     out (2n): the network's raw outputs of the current control step
+//   7+7n+1 ..     x (n_in): its inputs (table 1, scaled as fed to the network)
 
 #include <math.h>
 #include <stdio.h>
@@ -54,12 +60,12 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
-  "normalize", "limit_brake", "light_body",
+  "normalize", "limit_brake", "light_body", "external",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
 typedef struct {
-  int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize;
+  int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize, external;
   int nparam;
   mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
   int light_mocap;              // -1: the constant light; else the mocap body holding the light
@@ -194,8 +200,10 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
   c->nin = 7 * c->nact + 4 * c->nsensor;
   c->nout = 2 * c->nact;
   c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
-  c->nparam = c->nin * c->nhidden + c->nhidden * c->nout + c->nact +
-              (c->biases ? c->nhidden + c->nout : 0);
+  c->external = ab_integer(m, instance, "external", 0, 0, 1);
+  c->nparam = c->external ? c->nout + c->nact
+                          : c->nin * c->nhidden + c->nhidden * c->nout + c->nact +
+                                (c->biases ? c->nhidden + c->nout : 0);
   if (with_actuators && m->nuserdata < c->nparam) {
     mju_error("%s: the genome needs %d userdata slots (nuserdata), the model has %d", AB_NAME,
               c->nparam, (int)m->nuserdata);
@@ -319,6 +327,7 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
     dist += sqrt(dx * dx + dy * dy + dz * dz);
   }
   st[S_FIT_P] = st[S_FIT] + dist;
+  target[n] = dist;  // (the slot after target)
   st[S_TICKS] = floor(st[S_STEP] / c->substeps) + 1;
 
   if (!ok) {  // a diverged simulation: hold still rather than feed NaN to the network
@@ -328,9 +337,14 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
     }
     return;
   }
-  mjtNum x[AB_MAX_IN], out[AB_MAX_OUT];
+  mjtNum* out = target + n + 1;
+  mjtNum* x = out + c->nout;
   ab_inputs(c, m, d, phi, x);
-  ab_network(c, genome, x, out);
+  if (c->external) {  // the outputs come from outside, in [-1, 1] like tanh's
+    for (int k = 0; k < c->nout; k++) out[k] = genome[k];
+  } else {
+    ab_network(c, genome, x, out);
+  }
   for (int i = 0; i < n; i++) {
     R[i] = c->r_max * 0.5 * (out[2 * i] + 1);
     Omega[i] = c->omega_max * 0.5 * (out[2 * i + 1] + 1);
@@ -366,7 +380,7 @@ static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* 
 static int ab_nstate(const mjModel* m, int instance) {
   abConfig c;
   ab_read_config(m, instance, &c, 0);  // refuses a bad config at compile time
-  return S_PHASE + 5 * c.nact;
+  return S_PHASE + 5 * c.nact + 1 + c.nout + c.nin;
 }
 
 static int ab_init(const mjModel* m, mjData* d, int instance) {

@@ -19,6 +19,9 @@ def state_slices(n_act: int) -> dict[str, slice | int]:
         "phase": slice(p, p + n_act), "phase_next": slice(p + n_act, p + 2 * n_act),
         "R": slice(p + 2 * n_act, p + 3 * n_act), "Omega": slice(p + 3 * n_act, p + 4 * n_act),
         "target": slice(p + 4 * n_act, p + 5 * n_act),
+        "dist": p + 5 * n_act,  # the control step's term of eq. (4)
+        "out": slice(p + 5 * n_act + 1, p + 7 * n_act + 1),  # the network's raw outputs
+        "inputs": slice(p + 7 * n_act + 1, None),  # its inputs (the rest of the state)
     }
 
 

@@ -141,10 +141,12 @@ class World:
         return np.array(self.settings.task.light)
 
 
-def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = True
-               ) -> mujoco.MjSpec:
+def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = True,
+               external: bool = False) -> mujoco.MjSpec:
     """The world as an ``MjSpec``; ``brain=False`` leaves the controls to the caller,
-    ``water=False`` leaves the creature in vacuum (for benchmarks)."""
+    ``water=False`` leaves the creature in vacuum (for benchmarks); ``external``: the network's
+    outputs come from userdata (a Gymnasium agent's actions; aquaevo.gym), the rest of the brain
+    as it is."""
     spec = settings.creature.base_spec()
     spec.modelname = f"aquaevo_{settings.creature.kind}"
     spec.option.gravity = [0.0, -GRAVITY, 0.0]
@@ -183,12 +185,14 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
     if water:
         add_water(spec, settings.water)
     if brain:
-        spec.nuserdata = settings.layout.size
+        layout = settings.layout
+        spec.nuserdata = layout.n_out + layout.n_act if external else layout.size
         spec.activate_plugin(BRAIN_PLUGIN)
         plugin = spec.add_plugin(name="brain", plugin_name=BRAIN_PLUGIN, active=True)
-        plugin.config = settings.brain.plugin_config(
+        config = settings.brain.plugin_config(
             sensors=settings.creature.sensor_names, light=settings.task.light,
             substeps=settings.physics.substeps, light_body=LIGHT_BODY)
+        plugin.config = {**config, "external": "1"} if external else config
     return spec
 
 
@@ -219,9 +223,10 @@ def _add_cameras(spec: mujoco.MjSpec, settings: EpisodeSettings) -> None:
                               fovy=45)
 
 
-def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True) -> World:
+def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True,
+                external: bool = False) -> World:
     settings = settings or EpisodeSettings()
-    model = build_spec(settings, brain=brain).compile()
+    model = build_spec(settings, brain=brain, external=external).compile()
     sites = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
                   for n in settings.creature.sensor_names)
     state = slice(0, 0)
