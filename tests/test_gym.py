@@ -17,7 +17,7 @@ from aquaevo.envs import IDS  # noqa: E402
 from aquaevo.evaluate import Evaluator, record  # noqa: E402
 from aquaevo.run import experiment_sampler  # noqa: E402
 
-CREATURES = {creature: env_id for env_id, creature in IDS.items()}
+CREATURES = {"flatfish": "aquaevo/Flatfish-v0", "eel": "aquaevo/Eel-v0", "fish": "aquaevo/Fish-v0"}
 
 
 def genome_of(creature: str, seed: int = 3):
@@ -122,13 +122,15 @@ def test_seeding_gives_identical_episodes_and_the_env_pickles_mid_episode():
     assert clone.t == env.t == 20
 
 
-def test_the_vector_env_equals_single_envs_step_for_step_across_autoresets():
+@pytest.mark.parametrize("env_id", ["aquaevo/Flatfish-v0", "aquaevo/Phototaxis-v0"])
+def test_the_vector_env_equals_single_envs_step_for_step_across_autoresets(env_id):
+    """Sub-env i seeded with seed + i; for Phototaxis each reset draws that sub-env's light."""
     n, steps = 5, 4
     settings = {"task": {"steps": steps}}
-    vec = gymnasium.make_vec("aquaevo/Flatfish-v0", num_envs=n, settings=settings)
+    vec = gymnasium.make_vec(env_id, num_envs=n, settings=settings)
     assert type(vec).__name__ == "AquaevoVectorEnv"
     assert vec.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
-    single = [gymnasium.make("aquaevo/Flatfish-v0", settings=settings) for _ in range(n)]
+    single = [gymnasium.make(env_id, settings=settings) for _ in range(n)]
     obs, _ = vec.reset(seed=10)
     assert np.array_equal(obs, np.array([e.reset(seed=10 + i)[0]
                                          for i, e in enumerate(single)]))
@@ -168,3 +170,15 @@ def test_render_modes_other_than_rgb_array_are_refused():
 
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
         AquaevoEnv(render_mode="human")
+
+
+def test_phototaxis_draws_a_light_from_the_tasks_distribution_at_every_reset():
+    env = gymnasium.make("aquaevo/Phototaxis-v0")
+    lights = [env.reset(seed=s)[1]["light"] for s in (1, 1, 2)]
+    assert np.array_equal(lights[0], lights[1]) and not np.array_equal(lights[0], lights[2])
+    start = np.array(env.unwrapped.task.episode.task.start)
+    drawn = np.array([env.reset()[1]["light"] for _ in range(50)])
+    d = np.linalg.norm(drawn - start, axis=1)
+    assert np.all((d >= 2.0) & (d <= 4.0)) and len({tuple(x) for x in drawn}) == 50
+    elevation = np.degrees(np.arcsin((drawn - start)[:, 1] / d))
+    assert np.all(np.abs(elevation) <= 30 + 1e-9)

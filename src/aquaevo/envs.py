@@ -44,7 +44,9 @@ from aquaevo.evaluate import light_mocap
 from aquaevo.task.world import EpisodeSettings, build_world
 
 EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
-IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish"}
+IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish",
+       "aquaevo/Phototaxis-v0": "fish"}
+PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's light distribution)
 
 
 def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
@@ -81,7 +83,10 @@ def _phases(phases, n: int) -> np.ndarray:
 class _Task:
     """What the single and the vector env share: the world, its spaces, the state slices."""
 
-    def __init__(self, creature: str, settings: dict | None, phases) -> None:
+    def __init__(self, creature: str, settings: dict | None, phases,
+                 phototaxis: bool = False) -> None:
+        from aquaevo.task.lights import LightDistribution
+
         self.creature_kind = creature
         self.episode = episode_settings(creature, settings)
         self.world = build_world(self.episode, external=True)
@@ -95,6 +100,7 @@ class _Task:
         self.substeps = self.episode.physics.substeps
         self.light_mocap = light_mocap(self.model)
         self.light = np.array(self.episode.task.light, dtype=np.float64)
+        self.lights = LightDistribution.of_task(self.episode.task) if phototaxis else None
         self.observation_space = spaces.Box(-self.bounds(), self.bounds(), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (self.n_out,), dtype=np.float64)
 
@@ -116,6 +122,12 @@ class _Task:
         out += [1.0] * (4 * len(self.episode.creature.sensor_names))
         return np.array(out, dtype=np.float64)
 
+    def draw_light(self, rng: np.random.Generator) -> np.ndarray:
+        """The episode's light: the task's, or (Phototaxis) one drawn from its distribution."""
+        if self.lights is None:
+            return self.light
+        return self.lights.sample(rng, 1, self.episode.task.start)[0]
+
     def userdata(self, action: np.ndarray) -> np.ndarray:
         return np.concatenate([action, self.phases])
 
@@ -133,12 +145,13 @@ class AquaevoEnv(gymnasium.Env):
 
     def __init__(self, creature: str = "flatfish", settings: dict | None = None,
                  phases=None, render_mode: str | None = None, width: int = 640,
-                 height: int = 480) -> None:
+                 height: int = 480, phototaxis: bool = False) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._args = {"creature": creature, "settings": settings, "phases": phases,
-                      "render_mode": render_mode, "width": width, "height": height}
-        self.task = _Task(creature, settings, phases)
+                      "render_mode": render_mode, "width": width, "height": height,
+                      "phototaxis": phototaxis}
+        self.task = _Task(creature, settings, phases, phototaxis)
         self.observation_space = self.task.observation_space
         self.action_space = self.task.action_space
         self.metadata = {**self.metadata,
@@ -162,10 +175,12 @@ class AquaevoEnv(gymnasium.Env):
         task, data = self.task, self.data
         mujoco.mj_resetData(task.model, data)
         data.userdata[:] = task.userdata(np.zeros(task.n_out))
-        data.mocap_pos[task.light_mocap] = task.light
+        self.light = task.draw_light(self.np_random)
+        data.mocap_pos[task.light_mocap] = self.light
         mujoco.mj_forward(task.model, data)
         self.t = 0
-        return self._obs(), {"distance": float(self._state()[task.slices["dist"]])}
+        return self._obs(), {"distance": float(self._state()[task.slices["dist"]]),
+                             "light": self.light.copy()}
 
     def step(self, action):
         task, data = self.task, self.data
@@ -219,16 +234,17 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
     metadata = {"autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int, creature: str = "flatfish", settings: dict | None = None,
-                 phases=None, threads: int | None = None, render_mode: str | None = None
-                 ) -> None:
+                 phases=None, threads: int | None = None, render_mode: str | None = None,
+                 phototaxis: bool = False) -> None:
         import os
 
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError("the vector env does not render; render a single env")
-        self.task = _Task(creature, settings, phases)
+        self.task = _Task(creature, settings, phases, phototaxis)
         self.num_envs = num_envs
+        self._rngs = [np.random.default_rng() for _ in range(num_envs)]
         self.single_observation_space = self.task.observation_space
         self.single_action_space = self.task.action_space
         self.observation_space = gymnasium.vector.utils.batch_space(
@@ -254,12 +270,21 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
         ud = batch.bind("userdata")
         ud[ids] = task.userdata(np.zeros(task.n_out))
         mocap = batch.bind("mocap_pos")
-        mocap[ids, task.light_mocap, :] = task.light
+        for i in ids:
+            mocap[i, task.light_mocap, :] = task.draw_light(self._rngs[i])
         batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
         self.t[ids] = 0
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        """``seed``: sub-env i is seeded with seed + i (a list: one each), as Gymnasium's own
+        vector envs seed theirs."""
         super().reset(seed=seed)
+        if seed is not None:
+            seeds = seed if isinstance(seed, list | tuple) else [seed + i
+                                                                  for i in range(self.num_envs)]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
+            self._rngs = [gymnasium.utils.seeding.np_random(s)[0] for s in seeds]
         self._reset_ids(np.arange(self.num_envs))
         self._autoreset[:] = False
         dist = self._state()[:, self.task.slices["dist"]].copy()
@@ -303,4 +328,6 @@ def register() -> None:
         gymnasium.register(
             id=env_id, entry_point="aquaevo.envs:AquaevoEnv",
             vector_entry_point="aquaevo.envs:AquaevoVectorEnv",
-            max_episode_steps=None, kwargs={"creature": creature})
+            max_episode_steps=None,
+            kwargs={"creature": creature, **({"phototaxis": True} if env_id == PHOTOTAXIS
+                                             else {})})
