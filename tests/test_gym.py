@@ -120,6 +120,24 @@ def test_seeding_gives_identical_episodes_and_the_env_pickles_mid_episode():
         o2, r2, *_ = clone.step(a_)
         assert np.array_equal(o1, o2) and r1 == r2
     assert clone.t == env.t == 20
+    # Phototaxis: the light and the random stream of the lights to come travel with the copy
+    env = gymnasium.make("aquaevo/Phototaxis-v0").unwrapped
+    env.reset(seed=4)
+    clone = pickle.loads(pickle.dumps(env))
+    assert np.array_equal(clone.light, env.light)
+    assert np.array_equal(clone.reset()[1]["light"], env.reset()[1]["light"])
+
+
+def test_the_vector_env_takes_one_seed_each_and_reports_its_lights():
+    vec = gymnasium.make_vec("aquaevo/Phototaxis-v0", num_envs=3)
+    _, info = vec.reset(seed=[7, 3, 9])
+    singles = [gymnasium.make("aquaevo/Phototaxis-v0").reset(seed=s)[1]["light"]
+               for s in (7, 3, 9)]
+    assert np.array_equal(info["light"], np.array(singles))
+    with pytest.raises(ValueError, match="reset needs 3 seeds, got 2"):
+        vec.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match="threads must be an integer >= 1"):
+        gymnasium.make_vec("aquaevo/Flatfish-v0", num_envs=2, threads=0)
 
 
 @pytest.mark.parametrize("env_id", ["aquaevo/Flatfish-v0", "aquaevo/Phototaxis-v0"])
@@ -157,6 +175,7 @@ def test_the_vector_env_equals_single_envs_step_for_step_across_autoresets(env_i
     ({"settings": {"task": {"stepz": 4}}}, "unknown config key task.stepz"),
     ({"settings": {"creature": {"kind": "eel"}}}, "this environment's creature is 'flatfish'"),
     ({"phases": [0.0, 1.0]}, "phases must be 3 finite numbers"),
+    ({"settings": [1]}, "settings must be a dict of sections"),
 ])
 def test_bad_env_kwargs_get_one_clear_error(kwargs, message):
     with pytest.raises(ValueError, match=message):

@@ -174,7 +174,7 @@ def test_a_lost_cluster_ends_the_run_with_one_line_and_resume_continues(referenc
     (["--backend", "ray", "--ray-address", "ray://127.0.0.1:10001"], "Ray Client addresses"),
     (["--ray-actors", "2"], "--ray-address and --ray-actors need --backend ray"),
     (["--backend", "ray", "--ray-actors", str((os.cpu_count() or 1) + 1)],
-     f"need {(os.cpu_count() or 1) + 1} CPUs, but the cluster at this process's own Ray"),
+     f"need {(os.cpu_count() or 1) + 1} CPUs, 1 on one node each, but this process's own Ray"),
 ])
 def test_bad_addresses_and_impossible_requests_are_refused_at_once(tmp_path, flags, message):
     t = time.time()
@@ -250,13 +250,11 @@ def test_sweep_locally_and_on_ray(tmp_path):
     md = (out / "summary.md").read_text()
     assert "| **alpha** | **median** |" in md and "| **beta** | **median** |" in md
     assert "alpha-seed0: ran" in res.stdout
-    # a sweep run again keeps what is finished and resumes what is not
-    cfg = out / "beta-seed3" / "config.toml"
-    cfg.write_text(cfg.read_text().replace("generations = 3", "generations = 4"))
+    # a sweep run again keeps what is finished and resumes what is not (here: more generations)
     b.write_text(b.read_text().replace("generations = 3", "generations = 4"))
     again = aquaevo("sweep", "--config", a, "--config", b, "--seeds", "0,2-3", "--out", out)
     assert "alpha-seed0: kept" in again.stdout and "beta-seed3: resumed" in again.stdout
-    assert rows(out / "beta-seed3") == 4
+    assert rows(out / "beta-seed3") == 4 and rows(out / "alpha-seed3") == 3
     # on Ray, side by side: the same histories
     ray_out = tmp_path / "ray"
     aquaevo("sweep", "--config", a, "--seeds", "2-3", "--out", ray_out, "--backend", "ray",
@@ -270,6 +268,12 @@ def test_sweep_locally_and_on_ray(tmp_path):
     cfg3.write_text(cfg3.read_text().replace("generations = 3", "generations = 5"))
     bad = aquaevo("sweep", "--config", a, "--seeds", "2-3", "--out", ray_out, check=False)
     assert bad.returncode == 1 and "1 run(s) failed: alpha-seed3" in bad.stderr
+    # a config changed under finished runs: those runs are refused by name, not kept
+    a.write_text(a.read_text().replace("steps = 40", "steps = 50"))
+    changed = aquaevo("sweep", "--config", a, "--seeds", "0", "--out", out, check=False)
+    assert changed.returncode == 1 and "alpha-seed0" in changed.stderr
+    assert "task.steps: run has 40, asked 50" in changed.stderr
+    a.write_text(a.read_text().replace("steps = 50", "steps = 40"))
     # two configs with one stem are refused
     (tmp_path / "x").mkdir()
     shutil.copy(a, tmp_path / "x" / "alpha.toml")

@@ -27,8 +27,10 @@ def _register_gymnasium() -> None:
 
     if importlib.util.find_spec("gymnasium") is None:
         return
-    from aquaevo.envs import register
-
+    try:
+        from aquaevo.envs import register
+    except ImportError:  # a broken gymnasium must not break aquaevo
+        return
     register()
 
 

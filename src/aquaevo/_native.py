@@ -36,8 +36,8 @@ def load_plugins() -> tuple[Path, ...]:
 @functools.cache
 def build_fingerprint() -> str:
     """What must be equal for two processes to compute the same bits: the SHA-256 of the native
-    plugins' libraries, with the mujoco and aquaevo versions (a Ray actor of another build is
-    refused)."""
+    plugins' libraries and of the package's Python files, with the mujoco and aquaevo versions
+    (a Ray actor of another build is refused)."""
     import hashlib
 
     from aquaevo import __version__
@@ -45,4 +45,8 @@ def build_fingerprint() -> str:
     h = hashlib.sha256()
     for path in (plugin_library_path(name) for name in PLUGINS):
         h.update(path.read_bytes())
-    return f"aquaevo {__version__}, mujoco {mujoco.__version__}, plugins {h.hexdigest()[:16]}"
+    py = hashlib.sha256()
+    for path in sorted(_PACKAGE_DIR.rglob("*.py")):
+        py.update(path.relative_to(_PACKAGE_DIR).as_posix().encode() + b"\0" + path.read_bytes())
+    return (f"aquaevo {__version__}, mujoco {mujoco.__version__}, plugins {h.hexdigest()[:16]}, "
+            f"python {py.hexdigest()[:16]}")

@@ -139,7 +139,7 @@ def _evolve(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from aquaevo.run import Backend, RunError
+    from aquaevo.run import Backend, ClusterLost, RunError
     from aquaevo.sweep import parse_seeds, sweep
 
     def report(line: str) -> None:
@@ -150,6 +150,12 @@ def _sweep(args: argparse.Namespace) -> int:
         backend = Backend(args.backend, args.ray_address, None)
         failed = sweep(args.config or [], parse_seeds(args.seeds), Path(args.out),
                        threads=args.threads, backend=backend, report=report)
+    except ClusterLost as err:  # Ray's own exit handlers could wait on the dead cluster
+        import os
+
+        print(f"aquaevo sweep: error: {err}", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(2)
     except (RunError, ValueError) as err:
         print(f"aquaevo sweep: error: {err}", file=sys.stderr)
         return 2

@@ -8,13 +8,18 @@ local batch returns: every simulation is independent and ``mujoco.batch`` is bit
 stepping each alone, so the fitness values, and the history, do not depend on the backend, the
 number of actors or their threads (tested).
 
-Faults. Actors are created with unlimited restarts and their calls with unlimited retries (Ray's
-defaults are at-most-once): a killed worker process is restarted (its ``__init__`` builds the world
-again) and its chunk simulated again, identically. A lost cluster (no answer from Ray's control
-store for ``LOST_AFTER_S``) raises ``RayLost`` with one line, well before Ray's own 60 s exit; the
-run's checkpoint is intact and ``--resume`` continues it, locally or on Ray. An actor whose build
-(``build_fingerprint``: the plugins' SHA-256, mujoco and aquaevo versions) differs from the
-driver's is refused.
+Placement. The actors' CPUs are reserved at once in a placement group (one bundle of ``threads``
+CPUs per actor): a request the cluster cannot place now (too few free CPUs, or no node with
+``threads`` of them) is refused in one line after ``PLACE_S``, never left pending.
+
+Faults. Actors restart and their calls are retried (Ray's defaults are at-most-once), up to
+``RETRIES`` times: a killed worker process is restarted (its constructor builds the world again)
+and its chunk simulated again, identically; a crash that repeats ends the run with one line. A
+lost cluster (no answer from Ray's control store for ``LOST_AFTER_S``) raises ``RayLost`` with one
+line, well before Ray's own exit 60 s after the loss; the run's checkpoint is intact and
+``--resume`` continues it, locally or on Ray. An actor of another build is refused: it must report
+the driver's ``build_fingerprint`` (the native plugins' and the package's Python files' SHA-256,
+the mujoco version) and compute the driver's bits for one canary episode.
 
 Ray is imported here only: plain local commands never import it.
 """
@@ -32,6 +37,9 @@ from aquaevo._native import build_fingerprint
 
 LOST_AFTER_S = 20.0  # no answer from the cluster this long: it is lost
 POLL_S = 1.0
+JOIN_S = 30.0  # joining a cluster: at most this long
+PLACE_S = 10.0  # reserving the actors' CPUs: at most this long
+RETRIES = 5  # restarts of an actor, and retries of a call, after a worker process died
 
 
 class RayError(Exception):
@@ -39,14 +47,7 @@ class RayError(Exception):
 
 
 class RayLost(RayError):
-    pass
-
-
-def _environment(own: bool) -> None:
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    if own:  # every process of our own cluster on the loopback address (Ray's default is the
-        # primary interface's)
-        os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+    """The cluster went away (or never answered): Ray's own state may hang; exit without it."""
 
 
 def _reachable(address: str, timeout: float = 5.0) -> None:
@@ -71,37 +72,127 @@ def _reachable(address: str, timeout: float = 5.0) -> None:
                        f"a Ray of this process's own") from None
 
 
+def _in_thread(fn, limit: float):
+    """fn() in a daemon thread: (True, its result) or (False, None) after ``limit`` s; its
+    exception is raised here."""
+    box: list = []
+
+    def run():
+        try:
+            box.append((True, fn()))
+        except BaseException as err:  # noqa: BLE001  (handed over to the caller)
+            box.append((False, err))
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(limit)
+    if not box:
+        return False, None
+    ok, value = box[0]
+    if not ok:
+        raise value
+    return True, value
+
+
 def start_ray(address: str | None):
     """Join the cluster at ``address`` (or ``RAY_ADDRESS``), or start one of this process's own
-    on 127.0.0.1; returns (the ray module, a function that stops what was started here). An
-    already initialised Ray is used as it is."""
+    on 127.0.0.1; returns (the ray module, a description, a function that stops what was started
+    here). An already initialised Ray is used as it is."""
     address = address or os.environ.get("RAY_ADDRESS") or None
-    _environment(own=address is None)
-    import ray
-
-    if ray.is_initialized():
-        return ray, lambda: None
-    if address is None:
-        ray.init(address="local", include_dashboard=False, log_to_driver=False,
-                 logging_level="ERROR", configure_logging=True)
-        return ray, ray.shutdown
-    _reachable(address)
+    own = address is None
+    saved = {k: os.environ.get(k) for k in ("RAY_USAGE_STATS_ENABLED",
+                                            "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER")}
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    if own:  # Ray's processes on the loopback address (its default is the primary interface's);
+        # read by ray at import and by the processes it starts, then put back
+        os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
     try:
-        ray.init(address=address, log_to_driver=False, logging_level="ERROR")
-    except (ConnectionError, ValueError, RuntimeError) as err:
-        raise RayError(f"cannot join the Ray cluster at {address}: "
-                       f"{str(err).splitlines()[0]}") from None
-    return ray, lambda: None
+        import ray
+
+        if ray.is_initialized():
+            return ray, "the Ray this process had already joined", lambda: None
+        if own:
+            ray.init(address="local", include_dashboard=False, log_to_driver=False,
+                     logging_level="ERROR", configure_logging=True)
+            return ray, "this process's own Ray (127.0.0.1)", ray.shutdown
+        _reachable(address)
+
+        def join():
+            return ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+
+        try:
+            done, _ = _in_thread(join, JOIN_S)
+        except (ConnectionError, ValueError, RuntimeError) as err:
+            raise RayError(f"cannot join the Ray cluster at {address}: "
+                           f"{str(err).strip().splitlines()[0]}") from None
+        if not done:
+            raise RayLost(f"no Ray cluster answered at {address} within {JOIN_S:.0f} s (is it a "
+                          f"Ray head's GCS port?)")
+        return ray, f"the Ray cluster at {address}", lambda: None
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def alive(ray) -> bool:
+    """Whether Ray's control store answers (asked in a thread: on a dead store it hangs)."""
+    try:
+        ok, nodes = _in_thread(ray.nodes, 5.0)
+    except Exception:
+        return False
+    return bool(ok and nodes)
+
+
+def wait_all(ray, refs: list, where: str, num_returns: int | None = None):
+    """ray.wait for ``num_returns`` (default all) of refs, checking that the cluster answers;
+    (ready, pending). RayLost after LOST_AFTER_S without an answer."""
+    silent_since = time.monotonic()
+    want = len(refs) if num_returns is None else num_returns
+    ready, pending = [], list(refs)
+    while len(ready) < want:
+        got, pending = ray.wait(pending, num_returns=min(want - len(ready), len(pending)),
+                                timeout=POLL_S)
+        ready += got
+        if len(ready) >= want:
+            break
+        if alive(ray):
+            silent_since = time.monotonic()
+        elif time.monotonic() - silent_since > LOST_AFTER_S:
+            raise RayLost(f"lost the Ray cluster ({where}): no answer for {LOST_AFTER_S:.0f} s")
+    return ready, pending
+
+
+def remote_error(ray, err) -> RayError:
+    """One line for an error raised on Ray: the remote exception's type and message, or an
+    actor that kept dying."""
+    if isinstance(err, ray.exceptions.RayTaskError):
+        cause = err.cause if getattr(err, "cause", None) is not None else err
+        text = str(cause).strip().splitlines()
+        return RayError(f"a Ray worker raised {type(cause).__name__}: "
+                        f"{text[-1] if text else ''}")
+    text = str(err).strip().splitlines()
+    return RayError(f"a Ray actor failed {RETRIES + 1} times ({type(err).__name__}: "
+                    f"{text[0] if text else ''})")
+
+
+def canary(episode) -> np.ndarray:
+    """A fixed genome for the build check (weights N(0, 0.5^2), phases U[0, 2 pi))."""
+    layout = episode.layout
+    rng = np.random.default_rng(0xCA9A)
+    g = rng.normal(0.0, 0.5, layout.size)
+    g[layout.size - layout.n_act:] = rng.uniform(0.0, 2 * np.pi, layout.n_act)
+    return g[None]
 
 
 class _Worker:
-    """A Ray actor: one compiled world and its batch (``Evaluator``), on ``threads`` threads."""
+    """A Ray actor: one compiled world and its batch (``Evaluator``), on ``threads`` threads, built
+    at its first call (so that the build check comes first)."""
 
     def __init__(self, episode, threads: int) -> None:
-        import aquaevo  # noqa: F401  (registers the plugins in this process)
-        from aquaevo.evaluate import Evaluator
-
-        self.evaluator = Evaluator(episode, threads=threads)
+        self.episode, self.threads, self.evaluator = episode, threads, None
 
     def fingerprint(self) -> str:
         return build_fingerprint()
@@ -110,6 +201,11 @@ class _Worker:
         return os.getpid()
 
     def simulate(self, genomes: np.ndarray, lights: np.ndarray | None):
+        if self.evaluator is None:
+            import aquaevo  # noqa: F401  (registers the plugins in this process)
+            from aquaevo.evaluate import Evaluator
+
+            self.evaluator = Evaluator(self.episode, threads=self.threads)
         return self.evaluator._simulate(genomes, lights)
 
 
@@ -118,31 +214,59 @@ class RayPool:
 
     def __init__(self, episode, *, address: str | None = None, actors: int | None = None,
                  threads: int = 1) -> None:
-        address = address or os.environ.get("RAY_ADDRESS") or None
-        self.ray, self._stop = start_ray(address)
-        ray = self.ray
-        self.where = address or "this process's own Ray (127.0.0.1)"
-        cpus = int(ray.cluster_resources().get("CPU", 0))
-        free = int(ray.available_resources().get("CPU", 0))
-        n = actors if actors is not None else max(1, cpus // threads)
-        if n * threads > free:
+        self.ray, self.where, self._stop = start_ray(address)
+        self.actors, self.pg, self.threads = [], None, threads
+        try:
+            self._start(episode, actors, threads)
+        except RayLost:
+            raise
+        except BaseException:
             self.close()
-            raise RayError(f"{n} Ray actors of {threads} threads need {n * threads} CPUs, but "
-                           f"the cluster at {self.where} has {free} free (of {cpus}): ask for "
-                           f"at most {max(free // threads, 0)} actors (--ray-actors) of "
-                           f"{threads} threads (--threads)")
-        worker = ray.remote(_Worker).options(num_cpus=threads, max_restarts=-1,
-                                              max_task_retries=-1)
-        self.threads = threads
-        self.actors = [worker.remote(episode, threads) for _ in range(n)]
+            raise
+
+    def _start(self, episode, actors, threads) -> None:
+        ray = self.ray
+        from ray.util.placement_group import placement_group, remove_placement_group
+        from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+
+        free = int(ray.available_resources().get("CPU", 0))
+        cpus = int(ray.cluster_resources().get("CPU", 0))
+        n = actors if actors is not None else max(1, free // threads)
+        refusal = (f"{n} Ray actors of {threads} threads need {n * threads} CPUs, {threads} on "
+                   f"one node each, but {self.where} has {free} free (of {cpus}): ask for fewer "
+                   f"actors (--ray-actors) or threads (--threads)")
+        if n * threads > free:
+            raise RayError(refusal)
+        self.pg = placement_group([{"CPU": threads}] * n, strategy="PACK")
+        done, waited = _in_thread(lambda: ray.wait([self.pg.ready()], timeout=PLACE_S),
+                                  PLACE_S + 5)
+        if not done:
+            raise RayLost(f"lost the Ray cluster ({self.where}) while reserving CPUs")
+        if not waited[0]:
+            remove_placement_group(self.pg)
+            self.pg = None
+            raise RayError(refusal)
+        worker = ray.remote(_Worker)
+        self.actors = [worker.options(
+            num_cpus=threads, max_restarts=RETRIES, max_task_retries=RETRIES,
+            scheduling_strategy=PlacementGroupSchedulingStrategy(self.pg, i)).remote(
+                episode, threads) for i in range(n)]
         mine = build_fingerprint()
-        theirs = self._get([a.fingerprint.remote() for a in self.actors])
-        for fp in theirs:
+        for fp in self._get([a.fingerprint.remote() for a in self.actors]):
             if fp != mine:
-                self.close()
                 raise RayError(f"a Ray actor runs another build of aquaevo ({fp}) than this "
                                f"process ({mine}); install the same aquaevo and mujoco on "
                                f"every node")
+        from aquaevo.evaluate import Evaluator
+
+        genome = canary(episode)
+        here = Evaluator(episode, threads=1)._simulate(genome)[0]
+        for fitness, _ in self._get([a.simulate.remote(genome, None) for a in self.actors]):
+            if fitness.tobytes() != here.tobytes():
+                raise RayError(f"a Ray actor computes other bits than this process for the "
+                               f"same episode ({fitness[0]!r} against {here[0]!r}): another "
+                               f"build or platform; install the same aquaevo, mujoco and numpy "
+                               f"on every node")
 
     def pids(self) -> list[int]:
         """The actors' process ids (for tests that kill them)."""
@@ -156,44 +280,33 @@ class RayPool:
         parts = self._get(refs)
         return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
 
-    def _alive(self) -> bool:
-        """Whether Ray's control store answers (asked in a thread: it may hang)."""
-        box: list = []
-
-        def ask():
-            try:
-                box.append(bool(self.ray.nodes()))
-            except Exception:
-                box.append(False)
-
-        t = threading.Thread(target=ask, daemon=True)
-        t.start()
-        t.join(5.0)
-        return bool(box and box[0])
-
     def _get(self, refs: list):
         ray = self.ray
-        silent_since = time.monotonic()
-        pending = list(refs)
-        while pending:
-            _, pending = ray.wait(pending, num_returns=len(pending), timeout=POLL_S)
-            if not pending:
-                break
-            if self._alive():
-                silent_since = time.monotonic()
-            elif time.monotonic() - silent_since > LOST_AFTER_S:
-                raise RayLost(f"lost the Ray cluster ({self.where}): no answer for "
-                              f"{LOST_AFTER_S:.0f} s")
+        wait_all(ray, refs, self.where)
         try:
             return ray.get(refs)
         except ray.exceptions.RayError as err:
-            raise RayLost(f"the Ray cluster ({self.where}) failed: "
-                          f"{str(err).strip().splitlines()[0]}") from None
+            if not isinstance(err, ray.exceptions.RayTaskError) and not alive(ray):
+                raise RayLost(f"lost the Ray cluster ({self.where}): "
+                              f"{type(err).__name__}") from None
+            raise remote_error(ray, err) from None
 
     def close(self) -> None:
-        """Stop the Ray this pool started (a joined cluster stays)."""
-        for a in getattr(self, "actors", []):
-            self.ray.kill(a)
-        self.actors = []
-        self._stop()
-        self._stop = lambda: None
+        """Stop the actors, release their CPUs, stop the Ray this pool started (at most 30 s:
+        a cluster in trouble must not hang the end of a run)."""
+        actors, pg, stop = self.actors, self.pg, self._stop
+        self.actors, self.pg, self._stop = [], None, lambda: None
+
+        def release():
+            for a in actors:
+                self.ray.kill(a)
+            if pg is not None:
+                from ray.util.placement_group import remove_placement_group
+
+                remove_placement_group(pg)
+            stop()
+
+        try:
+            _in_thread(release, 30.0)
+        except Exception:  # noqa: S110  (releasing what is gone: nothing to do)
+            pass

@@ -44,6 +44,8 @@ from aquaevo.evaluate import light_mocap
 from aquaevo.task.world import EpisodeSettings, build_world
 
 EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
+DIVERGED_REWARD = 1e6  # the reward of a step into a diverged state is -this (its distance is
+# not finite); the episode then terminates
 IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish",
        "aquaevo/Phototaxis-v0": "fish"}
 PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's light distribution)
@@ -53,9 +55,9 @@ def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
     """The episode of a creature from a TOML-shaped dict; one clear error for a bad setting."""
     from aquaevo.settings import settings_from_dict
 
-    doc = {k: dict(v) if isinstance(v, dict) else v for k, v in (settings or {}).items()}
     if not isinstance(settings or {}, dict):
         raise ValueError(f"settings must be a dict of sections, got {settings!r}")
+    doc = {k: dict(v) if isinstance(v, dict) else v for k, v in (settings or {}).items()}
     for name in doc:
         if name not in EPISODE_SECTIONS:
             raise ValueError(f"settings has section {name!r}, which is not an episode section; "
@@ -68,6 +70,14 @@ def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
         raise ValueError(f"settings['creature']['kind'] is {kind!r}, but this environment's "
                          f"creature is {creature!r}; make the id of that creature instead")
     return settings_from_dict(doc).episode
+
+
+_BAD = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+def _warned(data: mujoco.MjData) -> bool:
+    return any(data.warning[int(w)].number for w in _BAD)
 
 
 def _phases(phases, n: int) -> np.ndarray:
@@ -146,9 +156,15 @@ class AquaevoEnv(gymnasium.Env):
     def __init__(self, creature: str = "flatfish", settings: dict | None = None,
                  phases=None, render_mode: str | None = None, width: int = 640,
                  height: int = 480, phototaxis: bool = False) -> None:
+        import copy
+
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self._args = {"creature": creature, "settings": settings, "phases": phases,
+        for name, v in (("width", width), ("height", height)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        self._args = {"creature": creature, "settings": copy.deepcopy(settings),
+                      "phases": phases,
                       "render_mode": render_mode, "width": width, "height": height,
                       "phototaxis": phototaxis}
         self.task = _Task(creature, settings, phases, phototaxis)
@@ -161,6 +177,7 @@ class AquaevoEnv(gymnasium.Env):
         self._renderer = None
         self.data = mujoco.MjData(self.task.model)
         self.t = 0
+        self.light = self.task.light.copy()
 
     def _obs(self) -> np.ndarray:
         state = self.data.plugin_state[self.task.world.brain_state]
@@ -185,13 +202,18 @@ class AquaevoEnv(gymnasium.Env):
     def step(self, action):
         task, data = self.task, self.data
         data.userdata[: task.n_out] = task.check_action(action, (task.n_out,))
-        mujoco.mj_step(task.model, data, nstep=task.substeps)
-        mujoco.mj_forward(task.model, data)  # the next control step's inputs and distance
+        failed = False
+        try:
+            mujoco.mj_step(task.model, data, nstep=task.substeps)
+            mujoco.mj_forward(task.model, data)  # the next control step's inputs and distance
+        except mujoco.FatalError:  # what evaluation scores as diverged (+inf)
+            failed = True
         self.t += 1
         st = self._state()
         dist = float(st[task.slices["dist"]])
-        diverged = bool(st[task.slices["diverged"]]) or not math.isfinite(dist)
-        reward = -dist if math.isfinite(dist) else -1e6
+        diverged = (failed or bool(st[task.slices["diverged"]]) or not math.isfinite(dist)
+                    or _warned(data))
+        reward = -dist if math.isfinite(dist) else -DIVERGED_REWARD
         return (self._obs(), reward, diverged, self.t >= task.steps and not diverged,
                 {"distance": dist, "diverged": diverged})
 
@@ -210,22 +232,19 @@ class AquaevoEnv(gymnasium.Env):
 
     # pickling: the constructor's arguments and the episode's state (MuJoCo's full state)
     def __getstate__(self) -> dict:
-        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION  # qpos ... plugin state, userdata, mocap
         state = np.empty(mujoco.mj_stateSize(self.task.model, spec))
         mujoco.mj_getState(self.task.model, self.data, state, spec)
-        return {"args": self._args, "state": state, "t": self.t,
-                "np_random": None if self._np_random is None else self._np_random.bit_generator
-                .state}
+        return {"args": self._args, "state": state, "t": self.t, "light": self.light,
+                "np_random": self._np_random, "np_random_seed": self._np_random_seed}
 
     def __setstate__(self, s: dict) -> None:
         self.__init__(**s["args"])
         mujoco.mj_setState(self.task.model, self.data, s["state"],
                            mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.task.model, self.data)
-        self.t = s["t"]
-        if s["np_random"] is not None:
-            self._np_random = np.random.Generator(np.random.PCG64())
-            self._np_random.bit_generator.state = s["np_random"]
+        self.t, self.light = s["t"], s["light"]
+        self._np_random, self._np_random_seed = s["np_random"], s["np_random_seed"]
 
 
 class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
@@ -242,6 +261,9 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError("the vector env does not render; render a single env")
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                    or threads < 1):
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         self.task = _Task(creature, settings, phases, phototaxis)
         self.num_envs = num_envs
         self._rngs = [np.random.default_rng() for _ in range(num_envs)]
@@ -278,17 +300,23 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         """``seed``: sub-env i is seeded with seed + i (a list: one each), as Gymnasium's own
         vector envs seed theirs."""
-        super().reset(seed=seed)
         if seed is not None:
-            seeds = seed if isinstance(seed, list | tuple) else [seed + i
-                                                                  for i in range(self.num_envs)]
+            seeds = (list(seed) if isinstance(seed, list | tuple)
+                     else [seed + i for i in range(self.num_envs)])
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
+            super().reset(seed=seeds[0])
             self._rngs = [gymnasium.utils.seeding.np_random(s)[0] for s in seeds]
+        else:
+            super().reset()
         self._reset_ids(np.arange(self.num_envs))
         self._autoreset[:] = False
-        dist = self._state()[:, self.task.slices["dist"]].copy()
-        return self._obs(), {"distance": dist}
+        return self._obs(), self._info()
+
+    def _info(self) -> dict:
+        mocap = self.batch.bind("mocap_pos")
+        return {"distance": self._state()[:, self.task.slices["dist"]].copy(),
+                "light": mocap[:, self.task.light_mocap, :].copy()}
 
     def step(self, actions):
         task, batch = self.task, self.batch
@@ -309,15 +337,19 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
             self.t[live] += 1
             st = self._state()
             dist = st[:, task.slices["dist"]]
-            diverged = (st[:, task.slices["diverged"]] != 0) | ~np.isfinite(dist) | failed
-            reward[live] = np.where(np.isfinite(dist[live]), -dist[live], -1e6)
+            warned = np.zeros(self.num_envs, bool)
+            for w in _BAD:
+                warned |= np.asarray(batch.warning)[:, int(w), 1] > 0
+            diverged = ((st[:, task.slices["diverged"]] != 0) | ~np.isfinite(dist) | failed
+                        | warned)
+            reward[live] = np.where(np.isfinite(dist[live]), -dist[live], -DIVERGED_REWARD)
             terminated[live] = diverged[live]
             truncated[live] = (self.t[live] >= task.steps) & ~diverged[live]
         if len(again):
             self._reset_ids(again)
         obs = self._obs()
         self._autoreset = terminated | truncated
-        return obs, reward, terminated, truncated, {}
+        return obs, reward, terminated, truncated, self._info()
 
 
 def register() -> None:

@@ -256,11 +256,13 @@ def make_evaluator(settings: Settings, threads: int | None, backend: Backend | N
     """The run's Evaluator on its backend, and a function that releases the backend."""
     if backend is None or backend.kind == "local":
         return Evaluator(settings.episode, threads=threads), lambda: None
-    from aquaevo.distributed import RayError, RayPool
+    from aquaevo.distributed import RayError, RayLost, RayPool
 
     try:
         pool = RayPool(settings.episode, address=backend.address, actors=backend.actors,
                        threads=threads or 1)
+    except RayLost as err:
+        raise ClusterLost(str(err)) from None
     except RayError as err:
         raise RunError(str(err)) from None
     evaluator = Evaluator(settings.episode, threads=pool.threads, pool=pool)
@@ -515,14 +517,18 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
                             population, lights.for_generation(),
                             reuse=not settings.task.resample_lights)
                 except Exception as err:
-                    from aquaevo.distributed import RayLost
+                    if evaluator.pool is None:
+                        raise
+                    from aquaevo.distributed import RayError, RayLost
 
+                    if not isinstance(err, RayError):
+                        raise
+                    log(f"generation {g}: {err}")
+                    message = (f"{err}; the {len(history)} generations done are kept: continue "
+                               f"with aquaevo evolve --resume {run_dir} (locally, or on Ray)")
                     if isinstance(err, RayLost):
-                        log(f"generation {g}: {err}")
-                        raise ClusterLost(f"{err}; the {len(history)} generations done are "
-                                          f"kept: continue with aquaevo evolve --resume "
-                                          f"{run_dir} (locally, or on Ray)") from None
-                    raise
+                        raise ClusterLost(message) from None
+                    raise RunError(message) from None
                 t2 = time.perf_counter()
                 before = opt.best_fitness
                 opt.tell(result.fitness)

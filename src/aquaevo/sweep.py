@@ -21,7 +21,17 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from aquaevo.run import CHECKPOINT, HISTORY, RunError, evolve, read_history, saved_settings
+from aquaevo.run import (
+    CHECKPOINT,
+    CONFIG,
+    HISTORY,
+    ClusterLost,
+    RunError,
+    evolve,
+    read_history,
+    saved_settings,
+    settings_difference,
+)
 from aquaevo.settings import Settings, load_settings, replace_settings
 
 ANALYSIS = "analysis.json"
@@ -74,6 +84,17 @@ def finished(run_dir: Path) -> bool:
 def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) -> str:
     """Run (or resume, or keep) one job and analyse its elite; returns what was done."""
     run_dir = out / job.name
+    if (run_dir / CONFIG).exists():
+        saved = saved_settings(run_dir)
+        if saved != job.settings and replace_settings(
+                saved, run={"generations": job.settings.run.generations}) == job.settings \
+                and job.settings.run.generations > saved.run.generations:
+            _extend(run_dir, job.settings.run.generations)  # more generations: it continues
+            saved = saved_settings(run_dir)
+        if saved != job.settings:
+            raise RunError(f"{run_dir} was run with other settings than its config now gives ("
+                           + "; ".join(settings_difference(saved, job.settings))
+                           + "): move it away, or sweep into another --out")
     if finished(run_dir):
         done = "kept"
     elif (run_dir / CHECKPOINT).exists() or (run_dir / "checkpoint.prev.npz").exists():
@@ -92,6 +113,20 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         genome, _ = load_elite(run_dir, settings.episode.layout.size)
         analysis.write_text(json.dumps(analyze(genome, settings.episode), indent=2) + "\n")
     return done
+
+
+def _extend(run_dir: Path, generations: int) -> None:
+    """A run's config.toml with more generations (all else as it was)."""
+    import tomllib
+
+    import tomli_w
+
+    path = run_dir / CONFIG
+    text = path.read_text()
+    doc = tomllib.loads(text)
+    doc["run"]["generations"] = generations
+    head = "".join(line + "\n" for line in text.splitlines() if line.startswith("#"))
+    path.write_text(head + tomli_w.dumps(doc))
 
 
 def _run_job_remote(job: Job, out: str, threads: int) -> tuple[str, str | None]:
@@ -118,28 +153,33 @@ def sweep(configs: list[str], seeds: list[int], out: Path, *, threads: int | Non
                 report(f"{job.name}: FAILED: {err}")
     else:
         failed = _sweep_on_ray(jobs, out, threads or 1, backend, report)
-    write_summary(out)
+    write_summary(out, exclude=set(failed))
     return failed
 
 
 def _sweep_on_ray(jobs, out, threads, backend, report) -> list[str]:
-    from aquaevo.distributed import RayError, start_ray
+    from aquaevo.distributed import RayError, start_ray, wait_all
 
     try:
-        ray, stop = start_ray(backend.address)
+        ray, where, stop = start_ray(backend.address)
     except RayError as err:
         raise RunError(str(err)) from None
     try:
-        cpus = int(ray.cluster_resources().get("CPU", 0))
-        if threads > cpus:
-            raise RunError(f"a run of {threads} threads needs {threads} CPUs; the Ray cluster "
-                           f"has {cpus}")
+        node_cpus = [int(n["Resources"].get("CPU", 0)) for n in ray.nodes() if n["Alive"]]
+        if threads > max(node_cpus, default=0):
+            raise RunError(f"a run of {threads} threads needs {threads} CPUs on one node; the "
+                           f"largest node of {where} has {max(node_cpus, default=0)}")
         task = ray.remote(_run_job_remote).options(num_cpus=threads, max_retries=3)
         refs = {task.remote(job, str(out.resolve()), threads): job.name for job in jobs}
         failed = []
         pending = list(refs)
         while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
+            try:
+                ready, pending = wait_all(ray, pending, where, num_returns=1)
+            except RayError as err:
+                stop = lambda: None  # noqa: E731  (the cluster is gone: stopping could hang)
+                raise ClusterLost(f"{err}; the runs finished so far are kept: run the sweep "
+                                  f"again to continue") from None
             try:
                 name, done = ray.get(ready[0])
             except ray.exceptions.RayError as err:
@@ -165,10 +205,13 @@ def _flatten(doc: dict, prefix: str = "") -> dict:
     return out
 
 
-def write_summary(out: Path) -> list[dict]:
+def write_summary(out: Path, exclude: set[str] = frozenset()) -> list[dict]:
+    """Every run directory in ``out`` with its analysis (also those of earlier sweeps into the
+    same directory), less ``exclude`` (the runs that failed this time)."""
     rows = []
     for run_dir in sorted(out.glob("*-seed*")):
-        if not (run_dir / ANALYSIS).exists() or not (run_dir / HISTORY).exists():
+        if run_dir.name in exclude or not (run_dir / ANALYSIS).exists() \
+                or not (run_dir / HISTORY).exists():
             continue
         config, seed = run_dir.name.rsplit("-seed", 1)
         if not seed.isdigit():
