@@ -114,7 +114,8 @@ def main() -> None:
             for i, (_, r) in enumerate(sorted(seeds.items())):
                 e, b = best_so_far(r["history"])
                 ax.plot(e, b, color=colors[name], lw=1.1, alpha=0.8,
-                        label=f"{name} ({r['label']})" if i == 0 else None)
+                        label=(name if name == r["label"] else f"{name} ({r['label']})")
+                        if i == 0 else None)
         budget = max(ga_budget.values())
         ax.axhline(target, color="k", lw=0.8, ls="--", label="GA median final")
         ax.axvline(budget / 4, color="0.5", lw=0.8, ls=":", label="1/4 of the GA's budget")
