@@ -191,4 +191,7 @@ def test_the_shipped_recipe_sets_only_the_optimizer_and_the_generations():
     ga = default.ga  # the GA's budget: all at first, then the elites' fitness is reused
     budget = ga.population + (default.run.generations - 1) * (ga.population - ga.elite)
     assert budget == 7505
-    assert settings.run.generations * settings.population <= budget / 4
+    from aquaevo.optim.cmaes import default_population
+
+    population = settings.population or default_population(settings.episode.layout.size)
+    assert settings.run.generations * population <= budget / 4

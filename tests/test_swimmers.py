@@ -226,7 +226,7 @@ def test_a_short_evolution_of_each_new_creature_runs_and_resumes(kind, tmp_path)
     cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 3"))
     evolve(None, tmp_path / "part", resume=True, threads=2, progress=False)
     def rows(run):  # elapsed_s aside
-        return [line.rsplit(",", 1)[0] for line in
+        return [",".join(line.split(",")[:5] + line.split(",")[6:]) for line in
                 (tmp_path / run / "history.csv").read_text().splitlines()]
 
     assert rows("part") == rows("whole")

@@ -27,7 +27,6 @@ rewritten from it and the lost generation recomputed, identically (evaluation is
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import platform
@@ -42,6 +41,17 @@ import numpy as np
 import tomli_w
 
 from aquaevo import __version__
+from aquaevo.checkpoint import (  # noqa: F401  (re-exported: the run's files in one place)
+    CHECKPOINT_BYTES,
+    FORMAT,
+    Checkpoint,
+    OldCheckpoint,
+    RunError,
+    checkpoint_every,
+    library_versions,
+    load_checkpoint,
+    save_checkpoint,
+)
 from aquaevo.creature.mjcf import MESH_FOLDER
 from aquaevo.evaluate import Evaluator
 from aquaevo.optim.cmaes import CMAES
@@ -56,11 +66,7 @@ CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FO
 RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
 HEADER = "generation,best,mean,worst,diverged,elapsed_s,evaluations"
 COLUMNS = len(HEADER.split(","))
-FORMAT = 2  # of checkpoint.npz
 
-
-class RunError(Exception):
-    """A problem with a run directory or its files, for the user (no traceback)."""
 
 
 def experiment_sampler(n_act: int, sigma: float):
@@ -102,19 +108,6 @@ def optimizer_label(settings: Settings) -> str:
     return f"nevergrad {settings.nevergrad.optimizer}" if kind == "nevergrad" else kind
 
 
-def library_versions() -> dict:
-    """The optimizer libraries' versions (their pickled states are read by the same versions)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {}
-    for name in ("cma", "nevergrad"):
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = None
-    return out
-
-
 def versions() -> dict:
     return {"aquaevo": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
             **{k: v for k, v in library_versions().items() if v},
@@ -147,89 +140,6 @@ def _csv_line(row: np.ndarray) -> str:
     g, best, mean, worst, diverged, elapsed, evaluations = row
     return (f"{int(g)},{_format(best)},{_format(mean)},{_format(worst)},{int(diverged)},"
             f"{elapsed:.3f},{int(evaluations)}\n")
-
-
-@dataclass
-class Checkpoint:
-    kind: str  # the optimizer's
-    state: dict  # its state_dict()
-    history: np.ndarray  # (generations done, 7)
-    elapsed: float  # s of wall time spent in generations so far
-    lights: dict | None = None  # a multi-light run's TrainingLights state
-    cache: dict | None = None  # the evaluator's reuse cache (Evaluator.cache_state())
-
-    @property
-    def done(self) -> int:
-        return len(self.history)
-
-    @property
-    def evaluations(self) -> int:
-        return int(self.history[-1, 6]) if len(self.history) else 0
-
-
-def save_checkpoint(run_dir: Path, ck: Checkpoint) -> None:
-    plain = {k: v for k, v in ck.state.items() if not isinstance(v, np.ndarray)}
-    arrays = {f"opt.{k}": v for k, v in ck.state.items() if isinstance(v, np.ndarray)}
-    meta = {"format": FORMAT, "optimizer": ck.kind, "state": plain, "elapsed": ck.elapsed,
-            "libraries": library_versions()}
-    if ck.lights is not None:
-        meta["lights"] = ck.lights
-    if ck.cache is not None:
-        meta["cache_lights"] = ck.cache["lights"]
-        arrays["cache.genomes"], arrays["cache.fitness"] = (ck.cache["genomes"],
-                                                            ck.cache["fitness"])
-    meta = json.dumps(meta)
-
-    def write(f):
-        np.savez(f, history=ck.history, meta=np.array(meta), **arrays)
-
-    target, previous = run_dir / CHECKPOINT, run_dir / PREVIOUS
-    tmp = target.with_name(target.name + ".tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-    if target.exists():
-        os.replace(target, previous)
-    os.replace(tmp, target)
-
-
-def load_checkpoint(path: Path) -> Checkpoint:
-    """Raises RunError if the file is missing or corrupted."""
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            if meta.get("format", 1) != FORMAT:
-                raise OldFormat
-            saved_libs = meta.get("libraries", {})
-            state = dict(meta["state"])
-            state.update({k[4:]: z[k] for k in z.files if k.startswith("opt.")})
-            cache = None
-            if "cache.genomes" in z.files:
-                cache = {"genomes": z["cache.genomes"], "fitness": z["cache.fitness"],
-                         "lights": meta.get("cache_lights")}
-            history = z["history"]
-        if history.ndim != 2 or history.shape[1] != COLUMNS:
-            raise ValueError("history has the wrong shape")
-        if meta["optimizer"] in PICKLED:
-            library = PICKLED[meta["optimizer"]]
-            now = library_versions()[library]
-            if saved_libs.get(library) != now:
-                raise OldCheckpoint(
-                    f"{path} holds a {library} {saved_libs.get(library)} optimizer state, but "
-                    f"{library} {now} is installed: install {library}=="
-                    f"{saved_libs.get(library)} to resume this run")
-        return Checkpoint(meta["optimizer"], state, history, float(meta["elapsed"]),
-                          meta.get("lights"), cache)
-    except OldCheckpoint:
-        raise
-    except OldFormat:
-        raise OldCheckpoint(f"{path} was written by an aquaevo from before history.csv's "
-                       f"'evaluations' column (checkpoint format 1): it cannot be resumed, "
-                       f"since its evaluations so far are unknown; replay, report and analyze "
-                       f"still read the run") from None
-    except FileNotFoundError:
-        raise RunError(f"no checkpoint at {path}") from None
-    except Exception as err:  # a truncated or garbled file: zipfile, json, key or value errors
-        raise RunError(f"checkpoint {path} is corrupted ({type(err).__name__}: {err})") from None
 
 
 class ClusterLost(RunError):
@@ -267,28 +177,6 @@ def make_evaluator(settings: Settings, threads: int | None, backend: Backend | N
         raise RunError(str(err)) from None
     evaluator = Evaluator(settings.episode, threads=pool.threads, pool=pool)
     return evaluator, pool.close
-
-
-CHECKPOINT_BYTES = 8 << 20  # an optimizer state up to this size is saved every generation
-
-
-def checkpoint_every(state_bytes: int) -> int:
-    """Generations between checkpoints: 1, or for a large optimizer state (full CMA-ES keeps two
-    n x n matrices: 66 MB at 2,033 genes) one checkpoint per CHECKPOINT_BYTES of it, so that
-    writing it stays a small part of the time. A resume recomputes the generations after the
-    last checkpoint, identically (evaluation is deterministic)."""
-    return max(1, math.ceil(state_bytes / CHECKPOINT_BYTES))
-
-
-class OldFormat(Exception):
-    pass
-
-
-class OldCheckpoint(RunError):
-    """A checkpoint that this installation cannot continue (its format or library versions)."""
-
-
-PICKLED = {"cmaes": "cma", "sep-cmaes": "cma", "nevergrad": "nevergrad"}  # kind -> library
 
 
 class RunLog:
