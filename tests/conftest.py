@@ -64,3 +64,26 @@ def small_run_config(steps: int = 120, generations: int = 2) -> str:
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# a small run of the paper's GA (population 8), for tests of runs: steps and generations to fill
+SMALL_RUN = """
+[ga]
+population = 8
+elite = 2
+parents = 2
+random = 2
+[task]
+steps = {steps}
+[run]
+generations = {generations}
+"""
+
+
+def history_columns(run_dir) -> np.ndarray:
+    """A run's history.csv without elapsed_s (the columns a rerun or resume must reproduce)."""
+    from pathlib import Path
+
+    from aquaevo.run import read_history
+
+    return np.delete(read_history(Path(run_dir)), 5, axis=1)

@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,17 +17,9 @@ from aquaevo.sim import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings
 from aquaevo.validate_creature import convergence_warning, random_genomes, timestep_convergence
 
-SMALL = """
-[ga]
-population = 8
-elite = 2
-parents = 2
-random = 2
-[task]
-steps = {steps}
-[run]
-generations = {generations}
-"""
+from conftest import SMALL_RUN, history_columns
+
+SMALL = SMALL_RUN
 
 
 def small_config(tmp_path, steps=30, generations=6, extra=""):
@@ -45,9 +36,7 @@ def aquaevo(*args, check=True, **kw):
     return out
 
 
-def columns(run_dir):
-    """The deterministic columns of the history (all but elapsed_s)."""
-    return np.delete(read_history(Path(run_dir)), 5, axis=1)
+columns = history_columns
 
 
 def test_run_directory_contract(tmp_path):

@@ -15,21 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aquaevo.run import read_history
+from conftest import SMALL_RUN, history_columns
 
 pytest.importorskip("ray")
 
-SMALL = """
-[ga]
-population = 8
-elite = 2
-parents = 2
-random = 2
-[task]
-steps = {steps}
-[run]
-generations = {generations}
-"""
+SMALL = SMALL_RUN
 ENV = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
 ENV.pop("RAY_ADDRESS", None)
 
@@ -48,9 +38,7 @@ def aquaevo(*args, check=True, env=ENV, **kw):
     return out
 
 
-def columns(run_dir):
-    """All of the history but elapsed_s."""
-    return np.delete(read_history(Path(run_dir)), 5, axis=1)
+columns = history_columns
 
 
 def descendants(pid: int) -> list[int]:

@@ -103,12 +103,8 @@ def _evolve(args: argparse.Namespace) -> int:
             summary = evolve(settings, run_dir, threads=args.threads, force=args.force,
                              progress=not args.quiet, backend=backend,
                              warn=lambda line: print(line, file=sys.stderr))
-    except ClusterLost as err:  # Ray's own exit handlers could wait on the dead cluster
-        import os
-
-        print(f"aquaevo evolve: error: {err}", file=sys.stderr, flush=True)
-        sys.stdout.flush()
-        os._exit(2)
+    except ClusterLost as err:
+        _exit_now("evolve", err)
     except (RunError, ValueError) as err:
         print(f"aquaevo evolve: error: {err}", file=sys.stderr)
         return 2
@@ -136,6 +132,16 @@ def _evolve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _exit_now(command: str, err: Exception) -> None:
+    """One error line and exit status 2 at once: after a lost Ray cluster, Ray's own exit
+    handlers could wait on it."""
+    import os
+
+    print(f"aquaevo {command}: error: {err}", file=sys.stderr, flush=True)
+    sys.stdout.flush()
+    os._exit(2)
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -150,12 +156,8 @@ def _sweep(args: argparse.Namespace) -> int:
         backend = Backend(args.backend, args.ray_address, None)
         failed = sweep(args.config or [], parse_seeds(args.seeds), Path(args.out),
                        threads=args.threads, backend=backend, report=report)
-    except ClusterLost as err:  # Ray's own exit handlers could wait on the dead cluster
-        import os
-
-        print(f"aquaevo sweep: error: {err}", file=sys.stderr, flush=True)
-        sys.stdout.flush()
-        os._exit(2)
+    except ClusterLost as err:
+        _exit_now("sweep", err)
     except (RunError, ValueError) as err:
         print(f"aquaevo sweep: error: {err}", file=sys.stderr)
         return 2
