@@ -360,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="join this Ray cluster (HOST:PORT or auto; default: RAY_ADDRESS, else "
                         "a Ray of the run's own on 127.0.0.1)")
     p.add_argument("--ray-actors", type=_positive_int, metavar="N",
-                   help="Ray actors (default: the cluster's CPUs / --threads)")
+                   help="Ray actors (default: the cluster's free CPUs / --threads)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
     p.add_argument("--force", action="store_true",
                    help="start over in an --out directory that already holds a run")
