@@ -265,3 +265,16 @@ def test_the_flag_replaces_only_the_path_of_a_configs_mjcf_creature(tmp_path):
     creature = saved_settings(tmp_path / "run").creature
     assert creature.keep_gains is True  # the config's key stays
     assert (tmp_path / "run" / "creature.xml").read_text() == (tmp_path / "b.xml").read_text()
+
+
+def test_a_sweep_of_an_mjcf_creature_resumes_from_the_runs_copy(tmp_path):
+    """A sweep's run keeps its own copy of the file: run again (more generations), it resumes."""
+    cfg = tmp_path / "tadpole.toml"
+    cfg.write_text(f'[creature]\nkind = "mjcf"\npath = "{EXAMPLE}"\n[task]\nsteps = 30\n'
+                   "[run]\ngenerations = 2\n")
+    out = aquaevo("sweep", "--config", cfg, "--seeds", "0", "--out", tmp_path / "s")
+    assert out.returncode == 0 and "tadpole-seed0: ran" in out.stdout, out.stderr
+    cfg.write_text(cfg.read_text().replace("generations = 2", "generations = 3"))
+    again = aquaevo("sweep", "--config", cfg, "--seeds", "0", "--out", tmp_path / "s")
+    assert again.returncode == 0 and "tadpole-seed0: resumed" in again.stdout, again.stderr
+    assert len((tmp_path / "s" / "tadpole-seed0" / "history.csv").read_text().splitlines()) == 4

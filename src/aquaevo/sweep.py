@@ -18,7 +18,7 @@ import json
 import math
 import re
 import statistics
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from aquaevo.run import (
@@ -86,6 +86,9 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
     run_dir = out / job.name
     if (run_dir / CONFIG).exists():
         saved = saved_settings(run_dir)
+        if saved.creature.kind == job.settings.creature.kind == "mjcf" and \
+                saved.creature.sha256 == job.settings.creature.sha256:  # the run's own copy
+            job = replace(job, settings=replace(job.settings, creature=saved.creature))
         if saved != job.settings and replace_settings(
                 saved, run={"generations": job.settings.run.generations}) == job.settings \
                 and job.settings.run.generations > saved.run.generations:
