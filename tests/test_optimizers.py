@@ -152,11 +152,35 @@ def test_restarts_survive_a_state_round_trip_every_generation():
     assert a.restarts_done == b.restarts_done == 2
 
 
+def test_init_best_of_starts_the_strategy_at_the_best_of_its_draws():
+    opt = make("sep-cmaes", n=5, init_best_of=7, population=4, sigma0=0.01)
+    first = opt.ask()
+    assert first.shape == (7, 5) and opt.es is None
+    f = sphere(first)
+    f[2] = np.inf  # a diverged draw is never the start
+    opt.tell(f)
+    np.testing.assert_array_equal(opt.es.mean, first[int(np.argmin(np.where(np.isfinite(f), f,
+                                                                             np.inf)))])
+    assert opt.ask().shape == (4, 5) and opt.generation == 1
+    # its state before and after the start continues exactly
+    a, b = make("sep-cmaes", n=5, init_best_of=7), make("sep-cmaes", n=5, seed=9, init_best_of=7)
+    b.load_state_dict(a.state_dict())
+    for _ in range(3):
+        xa, xb = a.ask(), b.ask()
+        assert np.array_equal(xa, xb)
+        a.tell(sphere(xa))
+        b.tell(sphere(xb))
+        b2 = make("sep-cmaes", n=5, seed=11, init_best_of=7)
+        b2.load_state_dict(b.state_dict())
+        b = b2
+
+
 def test_settings_are_checked():
     for kwargs, message in [({"sigma0": 0.0}, "cmaes.sigma0 must be a finite number > 0"),
                             ({"population": 1}, "cmaes.population must be an integer >= 2"),
                             ({"restarts": -1}, "cmaes.restarts must be an integer >= 0"),
-                            ({"incpopsize": 0.5}, "cmaes.incpopsize must be >= 1")]:
+                            ({"incpopsize": 0.5}, "cmaes.incpopsize must be >= 1"),
+                            ({"init_best_of": 0}, "cmaes.init_best_of must be an integer >= 1")]:
         with pytest.raises(ValueError, match=message):
             CMAESSettings(**kwargs)
     with pytest.raises(ValueError, match="has 3000 genes, more than its limit of 2500"):

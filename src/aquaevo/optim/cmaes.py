@@ -40,6 +40,8 @@ class CMAESSettings:
     restarts: int = 0  # IPOP restarts (0 = none)
     incpopsize: float = 2.0  # population factor at each restart
     init_sigma: float = 0.5  # the initial mean: weights N(0, init_sigma^2), phases U[0, 2 pi)
+    init_best_of: int = 1  # > 1: generation 0 is that many draws of the initial distribution,
+    # and the strategy starts at the best of them (1: at one draw)
 
     def __post_init__(self) -> None:
         for name in ("sigma0", "init_sigma", "incpopsize"):
@@ -57,6 +59,9 @@ class CMAESSettings:
         r = self.restarts
         if isinstance(r, bool) or not isinstance(r, int) or r < 0:
             raise ValueError(f"cmaes.restarts must be an integer >= 0, got {r!r}")
+        b = self.init_best_of
+        if isinstance(b, bool) or not isinstance(b, int) or b < 1:
+            raise ValueError(f"cmaes.init_best_of must be an integer >= 1, got {b!r}")
 
 
 def check_size(kind: str, n: int) -> None:
@@ -93,12 +98,15 @@ class CMAES(BestTracker):
         self.generation, self.restarts_done = 0, 0
         self.population = self.settings.population or default_population(n)
         self._asked = None
-        self._start()
+        self.es = None  # until generation 0 (the draws) is told, with init_best_of > 1
+        if self.settings.init_best_of == 1:
+            self._start()
 
-    def _start(self) -> None:
+    def _start(self, x0: np.ndarray | None = None) -> None:
         import cma
 
-        x0 = np.asarray(self.sampler(self.rng, 1, self.n), dtype=np.float64)[0]
+        if x0 is None:
+            x0 = np.asarray(self.sampler(self.rng, 1, self.n), dtype=np.float64)[0]
         opts = {"popsize": self.population, "randn": _Normal(self.rng), "seed": math.nan,
                 "CMA_diagonal": self.separable, "verbose": -9, "verb_log": 0, "verb_disp": 0,
                 "maxiter": math.inf, "maxfevals": math.inf}
@@ -106,14 +114,26 @@ class CMAES(BestTracker):
 
     def ask(self) -> np.ndarray:
         if self._asked is None:
-            self._asked = self.es.ask()
+            if self.es is None:  # generation 0: draws of the initial distribution
+                draws = np.asarray(self.sampler(self.rng, self.settings.init_best_of, self.n),
+                                   dtype=np.float64)
+                self._asked = list(draws)
+            else:
+                self._asked = self.es.ask()
         return np.array(self._asked, dtype=np.float64)
 
     def tell(self, fitness) -> None:
         if self._asked is None:
             raise RuntimeError("tell() before ask()")
         fitness = check_fitness(fitness, len(self._asked))
-        self._track(np.array(self._asked, dtype=np.float64), fitness)
+        asked = np.array(self._asked, dtype=np.float64)
+        self._track(asked, fitness)
+        if self.es is None:  # start at the best draw
+            told = self._told(fitness)
+            self._start(asked[int(np.argmin(told))].copy())
+            self._asked = None
+            self.generation += 1
+            return
         self.es.tell(self._asked, self._told(fitness).tolist())
         self._asked = None
         self.generation += 1
@@ -124,11 +144,11 @@ class CMAES(BestTracker):
 
     def stopped(self) -> dict:
         """pycma's termination criteria met now (empty: none)."""
-        return dict(self.es.stop())
+        return {} if self.es is None else dict(self.es.stop())
 
     @property
     def sigma(self) -> float:
-        return float(self.es.sigma)
+        return self.settings.sigma0 if self.es is None else float(self.es.sigma)
 
     def state_dict(self) -> dict:
         if self._asked is not None:
