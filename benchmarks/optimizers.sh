@@ -11,7 +11,7 @@ bin=${AQUAEVO:-.venv/bin/aquaevo}
 py=${PYTHON:-.venv/bin/python}
 mkdir -p "$out"
 for seed in ${SEEDS:-0 1 2 3 4}; do
-  for name in ${NAMES:-ga tpde sep-cmaes cmaes}; do
+  for name in ${NAMES:-ga tpde sep-cmaes cmaes sep-cmaes-best}; do
     run="$out/$name-seed$seed"
     if [[ -f "$run/history.csv" && -f "$run/checkpoint.npz" ]]; then
       "$bin" evolve --resume "$run" --quiet
