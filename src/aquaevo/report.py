@@ -49,9 +49,15 @@ def plot_fitness(history: np.ndarray, path: Path, optimizer: str = "ga") -> plt.
     ax.set_xlabel("generation")
     ax.set_title(f"optimizer: {optimizer}", fontsize=10)
     evals = history[:, 6]
-    if len(g) > 1 and np.all(np.isfinite(evals)):
-        top = ax.secondary_xaxis("top", functions=(
-            lambda x: np.interp(x, g, evals), lambda e: np.interp(e, evals, g)))
+    if len(g) > 1 and np.all(np.isfinite(evals)) and np.all(np.diff(evals) > 0):
+        def line(x, xs, ys):  # piecewise linear, extended past the ends along the end slopes
+            x = np.asarray(x, dtype=float)
+            lo = ys[0] + (x - xs[0]) * (ys[1] - ys[0]) / (xs[1] - xs[0])
+            hi = ys[-1] + (x - xs[-1]) * (ys[-1] - ys[-2]) / (xs[-1] - xs[-2])
+            return np.where(x < xs[0], lo, np.where(x > xs[-1], hi, np.interp(x, xs, ys)))
+
+        top = ax.secondary_xaxis("top", functions=(lambda x: line(x, g, evals),
+                                                   lambda e: line(e, evals, g)))
         top.set_xlabel("evaluations (episodes simulated)", fontsize=9)
     ax.set_ylabel("fitness, eq. (4) (lower is better)")
     ax.grid(alpha=0.3)
