@@ -95,12 +95,11 @@ def load_checkpoint(path: Path) -> Checkpoint:
             raise ValueError("history has the wrong shape")
         if meta["optimizer"] in PICKLED:
             library = PICKLED[meta["optimizer"]]
-            now = library_versions()[library]
-            if saved_libs.get(library) != now:
+            now, then = library_versions()[library], saved_libs.get(library)
+            if then is not None and then != now:  # (None: not recorded; the pickle decides)
                 raise OldCheckpoint(
-                    f"{path} holds a {library} {saved_libs.get(library)} optimizer state, but "
-                    f"{library} {now} is installed: install {library}=="
-                    f"{saved_libs.get(library)} to resume this run")
+                    f"{path} holds a {library} {then} optimizer state, but {library} {now} is "
+                    f"installed: install {library}=={then} to resume this run")
         return Checkpoint(meta["optimizer"], state, history, float(meta["elapsed"]),
                           meta.get("lights"), cache)
     except OldCheckpoint:

@@ -111,7 +111,8 @@ class _Task:
         self.light_mocap = light_mocap(self.model)
         self.light = np.array(self.episode.task.light, dtype=np.float64)
         self.lights = LightDistribution.of_task(self.episode.task) if phototaxis else None
-        self.observation_space = spaces.Box(-self.bounds(), self.bounds(), dtype=np.float64)
+        bounds = self.bounds()
+        self.observation_space = spaces.Box(-bounds, bounds, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (self.n_out,), dtype=np.float64)
 
     def bounds(self) -> np.ndarray:

@@ -153,8 +153,8 @@ class CMAES(BestTracker):
     def state_dict(self) -> dict:
         if self._asked is not None:
             raise RuntimeError("state_dict() between ask() and tell()")
-        blob = pickle.dumps((self.es, self.rng, self.population, self.restarts_done,
-                             self.best_genome), protocol=5)
+        blob = pickle.dumps((self.es, self.rng, self.population, self.restarts_done),
+                            protocol=5)
         return {**self._best_state(), "n": self.n, "separable": self.separable,
                 "restarts_done": self.restarts_done, "population": self.population,
                 "sigma": self.sigma, "pickle": np.frombuffer(blob, np.uint8)}
@@ -162,7 +162,8 @@ class CMAES(BestTracker):
     def load_state_dict(self, state: dict) -> None:
         if int(state["n"]) != self.n or bool(state["separable"]) != self.separable:
             raise ValueError("the saved CMA-ES state was made for another genome size or kind")
-        self.es, self.rng, self.population, self.restarts_done, _ = pickle.loads(
-            np.asarray(state["pickle"], np.uint8).tobytes())
+        # (checkpoints of the first version also pickled the best genome: a fifth item, unused)
+        self.es, self.rng, self.population, self.restarts_done = pickle.loads(
+            np.asarray(state["pickle"], np.uint8).tobytes())[:4]
         self._load_best(state)
         self._asked = None

@@ -21,12 +21,11 @@ A NaN or infinite fitness ranks last and never becomes the best.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-Sampler = Callable[[np.random.Generator, int, int], np.ndarray]  # (rng, count, n) -> (count, n)
+from aquaevo.optim.base import BestTracker, Sampler, check_fitness
 
 
 @dataclass(frozen=True)
@@ -100,7 +99,7 @@ def gaussian_mutation(x: np.ndarray, rate: float, sigma: float, rng: np.random.G
     return x + mask * rng.normal(0.0, sigma, x.shape)
 
 
-class GA:
+class GA(BestTracker):
     """The paper's GA over genomes of ``n`` genes; see the module docstring."""
 
     def __init__(self, n: int, settings: GASettings | None = None, *, seed: int = 0,
@@ -113,20 +112,12 @@ class GA:
         self.rng = np.random.default_rng(seed)
         self.generation = 0  # the generation ask() returns
         self._population = self._sample(self.settings.population)
-        self.best_genome: np.ndarray | None = None
-        self.best_fitness = math.inf
-        self.best_generation = -1
 
     def _sample(self, count: int) -> np.ndarray:
         x = np.asarray(self.sampler(self.rng, count, self.n), dtype=np.float64)
         if x.shape != (count, self.n):
             raise ValueError(f"the sampler must return ({count}, {self.n}), got {x.shape}")
         return x
-
-    @property
-    def best(self) -> tuple[np.ndarray | None, float]:
-        """(genome, fitness) of the best individual told so far (finite fitness only)."""
-        return self.best_genome, self.best_fitness
 
     def ask(self) -> np.ndarray:
         """The population to evaluate, (P, n) float64 (a copy)."""
@@ -135,16 +126,9 @@ class GA:
     def tell(self, fitness: np.ndarray) -> None:
         """Fitness (P,) of the population of the last ask(); makes the next generation."""
         s = self.settings
-        fitness = np.asarray(fitness, dtype=np.float64)
-        if fitness.shape != (s.population,):
-            raise ValueError(f"tell() needs {s.population} fitness values, got shape "
-                             f"{fitness.shape}")
+        fitness = check_fitness(fitness, s.population)
+        self._track(self._population, fitness)
         order = _rank(fitness)
-        top = order[0]
-        if np.isfinite(fitness[top]) and fitness[top] < self.best_fitness:
-            self.best_fitness = float(fitness[top])
-            self.best_genome = self._population[top].copy()
-            self.best_generation = self.generation
         ranked = self._population[order]
         elite = ranked[: s.elite]
         children = np.empty((s.children, self.n))
@@ -184,10 +168,6 @@ class GA:
         if population.shape != (self.settings.population, self.n):
             raise ValueError(f"the saved population has shape {population.shape}, expected "
                              f"{(self.settings.population, self.n)}")
-        self.generation = int(state["generation"])
         self._population = population.copy()
-        best = state["best_genome"]
-        self.best_genome = None if best is None else np.asarray(best, dtype=np.float64).copy()
-        self.best_fitness = float(state["best_fitness"])
-        self.best_generation = int(state["best_generation"])
+        self._load_best(state)
         self.rng.bit_generator.state = state["rng"]

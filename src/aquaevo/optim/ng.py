@@ -192,7 +192,10 @@ class Nevergrad(BestTracker):
             raise ValueError("the saved nevergrad state was made for another genome size or "
                              "optimizer")
         with _quiet():
-            self.opt, self._numpy[0] = pickle.loads(
-                np.asarray(state["pickle"], np.uint8).tobytes())
+            saved = pickle.loads(np.asarray(state["pickle"], np.uint8).tobytes())
+        if isinstance(saved, tuple):
+            self.opt, self._numpy[0] = saved
+        else:  # the first version pickled the optimizer alone (its global state: the seed's)
+            self.opt = saved
         self._load_best(state)
         self._asked = None
