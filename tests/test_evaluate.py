@@ -50,6 +50,19 @@ def test_recording_reproduces_the_fitness_bit_for_bit(genomes):
     assert np.all(np.abs(rec.target) <= rec.R + 1e-12)
 
 
+def test_recorded_inputs_are_what_the_network_saw(genomes):
+    """The recorded inputs, through a NumPy network of the genome, give the recorded outputs;
+    the eye inputs are the sines and cosines of the angles to the light (sin^2 + cos^2 = 1)."""
+    world = build_world(SHORT)
+    rec = record(genomes[1], world=world)
+    p = world.layout.unpack(genomes[1])
+    assert rec.inputs.shape == (SHORT.task.steps + 1, world.layout.n_in)
+    out = np.tanh(np.tanh(rec.inputs @ p["W1"] + p["b1"]) @ p["W2"] + p["b2"])
+    assert np.allclose(out, rec.outputs, rtol=0, atol=1e-12)
+    eyes = rec.inputs[:, 21:29].reshape(-1, 4, 2)  # (sin a, cos a), (sin b, cos b) per eye
+    assert np.allclose((eyes**2).sum(axis=2), 1.0, atol=1e-12)
+
+
 def test_motionless_creature_scores_the_papers_figure():
     """With R = 0 the creature hangs still: 901 x 2 x |light - eye| ~ 9,800."""
     world = build_world()

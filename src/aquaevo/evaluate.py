@@ -253,6 +253,8 @@ class Recording:
     water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
     outputs: np.ndarray | None = None  # (T, 2 nact): the network's raw outputs at each control
     # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
+    inputs: np.ndarray | None = None  # (T, n_in): the network's inputs at each control step (as
+    # scaled by brain.normalize), in docs/creature.md's order
 
     def light_distance(self, light) -> np.ndarray:
         """(T,) m: the mean distance of the sensors to ``light``, at every control step (what
@@ -282,7 +284,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega", "command", "com", "tip",
-                           "positive_work", "outputs")}
+                           "positive_work", "outputs", "inputs")}
     forces = []
     root = bodies[0]
     if s.creature.tip_site is not None:
@@ -313,6 +315,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["R"].append(st[sl["R"]].copy())
         out["Omega"].append(st[sl["Omega"]].copy())
         out["outputs"].append(st[sl["out"]].copy())
+        out["inputs"].append(st[sl["inputs"]].copy())
         out["command"].append(data.ctrl[:n].copy())
         if water_forces:
             from aquaevo.water.reference import reference_wrenches

@@ -78,3 +78,95 @@ def format_phototaxis(doc: dict, start) -> str:
         lines.append(f"  {az:6.1f}   {el:+8.1f}  {dist:8.2f}  {m(r['closest_m']):>7}  "
                      f"{m(r['final_m']):>5}  {'yes' if r['reached'] else 'no'}")
     return "\n".join(lines)
+
+
+# --- the breakdown and the steering of docs/phototaxis.md ------------------------------------
+
+AZIMUTH_EDGES = tuple(range(-180, 181, 45))  # deg; 0 = straight ahead, + towards the right (+z)
+ELEVATION_EDGES = (-30, -20, -10, 0, 10, 20, 30)  # deg
+
+
+def light_angles(position, start) -> tuple[float, float, float]:
+    """(azimuth in [-180, 180), elevation (deg), distance (m)) of a light seen from ``start``:
+    azimuth 0 straight ahead (+x), positive towards +z (the creature's right at the start)."""
+    v = np.asarray(position, dtype=float) - np.asarray(start, dtype=float)
+    dist = float(np.linalg.norm(v))
+    az = (math.degrees(math.atan2(v[2], v[0])) + 180.0) % 360.0 - 180.0
+    return az, math.degrees(math.asin(v[1] / dist)), dist
+
+
+def success_by(lights: list[dict], start, which: str, edges=None) -> list[dict]:
+    """The share of ``lights`` (``phototaxis()['lights']``) reached, binned by ``which``
+    ("azimuth" or "elevation", deg) between ``edges``: [{lo, hi, n, reached, rate}]."""
+    index = {"azimuth": 0, "elevation": 1}[which]
+    edges = edges or (AZIMUTH_EDGES if which == "azimuth" else ELEVATION_EDGES)
+    angles = np.array([light_angles(r["position"], start)[index] for r in lights])
+    reached = np.array([bool(r["reached"]) for r in lights])
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        last = hi == edges[-1]
+        inside = (angles >= lo) & ((angles <= hi + 1e-9) if last else (angles < hi))
+        n = int(inside.sum())
+        out.append({"lo": lo, "hi": hi, "n": n, "reached": int(reached[inside].sum()),
+                    "rate": float(reached[inside].mean()) if n else None})
+    return out
+
+
+def level_reach_limit(vertical_offset_m: float) -> bool:
+    """Whether a light this far above or below the start depth can be reached at all by a
+    creature that keeps its depth (a swimmer with vertical hinges only, righted by its
+    ballast): only if the offset is within the reach distance."""
+    return abs(vertical_offset_m) <= REACHED_M
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def steering(rec, light, window_s: float = 0.5) -> dict:
+    """How the creature turns towards ``light`` in one recorded episode (top view).
+
+    bearing: the light's direction from the eyes' mean, minus the head's heading (its x axis
+    projected on the horizontal plane), positive when the light is on the head's +z side;
+    turn rate: the heading's change over ``window_s`` (a beat or so, which averages out the
+    wagging of the head), centred. Returns the least-squares slope of the turn rate on
+    sin(bearing) (deg/s; positive: it turns towards the light), the share of the time, among
+    control steps with the light more than 15 deg off the heading, that it turns towards it, and
+    per actuator the slope of its joint angle (averaged over the window) on sin(bearing)
+    (rad; which joint bends to which side)."""
+    light = np.asarray(light, dtype=float)
+    w, x, y, z = rec.body_quat[:, 0].T  # the head's forward axis (first column of its matrix)
+    fx, fz = 1 - 2 * (y * y + z * z), 2 * (x * z - w * y)
+    heading = np.unwrap(np.arctan2(fz, fx))
+    eyes = rec.sensor_pos.mean(axis=1)
+    bearing = _wrap(np.arctan2(light[2] - eyes[:, 2], light[0] - eyes[:, 0]) - heading)
+    dt = float(rec.time[1] - rec.time[0])
+    h = max(1, int(round(window_s / dt / 2)))
+    i = np.arange(h, len(heading) - h)
+    rate = np.degrees(heading[i + h] - heading[i - h]) / (2 * h * dt)
+    s = np.sin(bearing[i])
+    kernel = np.ones(2 * h + 1) / (2 * h + 1)
+    bend = np.stack([np.convolve(q, kernel, mode="valid") for q in rec.joint_angle.T], axis=1)
+    off = np.abs(bearing[i]) > math.radians(15)
+
+    def slope(y):
+        return float((s @ (y - y.mean())) / (s @ (s - s.mean()))) if np.ptp(s) > 0 else 0.0
+
+    return {"turn_gain_deg_s": slope(rate),
+            "towards_share": float(np.mean(np.sign(rate[off]) == np.sign(bearing[i][off])))
+            if off.any() else None,
+            "bend_gain_rad": [slope(b) for b in bend.T]}
+
+
+def sensor_drive(genome: np.ndarray, layout, inputs: np.ndarray, r_max: float,
+                 omega_max: float) -> np.ndarray:
+    """(2 n_act, n_in): the network's mean sensitivity d(R_i, Omega_i)/d(input) over the rows of
+    ``inputs`` (recorded), in rad/s per unit of input, rows interleaved (R, Omega) actuator by
+    actuator: which input drives which actuator's amplitude and frequency."""
+    p = layout.unpack(genome)
+    hidden = np.tanh(inputs @ p["W1"] + p["b1"])
+    out = np.tanh(hidden @ p["W2"] + p["b2"])
+    # d out_k / d x_j = (1 - out_k^2) sum_h W2[h, k] (1 - hidden_h^2) W1[j, h], per row
+    jac = np.einsum("tk,hk,th,jh->tkj", 1 - out**2, p["W2"], 1 - hidden**2, p["W1"])
+    scale = np.where(np.arange(layout.n_out) % 2 == 0, r_max, omega_max) / 2
+    return jac.mean(axis=0) * scale[:, None]

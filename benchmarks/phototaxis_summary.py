@@ -1,0 +1,223 @@
+"""The tables and figure of docs/phototaxis.md, from the runs of ``bash benchmarks/phototaxis.sh``.
+
+For every run directory ``STUDY/<name>-seed<S>/`` (and each ``--compare`` run): its held-out test
+(``phototaxis.json``, what ``aquaevo phototaxis DIR --json`` prints: 32 lights drawn with the
+run's default held-out seed; computed and saved when missing), its ``analysis.json`` (the
+convergence check on the task's own light, written by ``aquaevo sweep``), and its steering,
+measured on the episodes of the first ``--steering-lights`` held-out lights
+(``aquaevo.phototaxis.steering`` and ``sensor_drive``). Prints markdown; writes the figure and a
+JSON of every number printed.
+Usage: python benchmarks/phototaxis_summary.py runs/phototaxis [--compare RUN ...]
+       [--figure docs/figures/phototaxis.png] [--json docs/figures/phototaxis.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from aquaevo.evaluate import record  # noqa: E402
+from aquaevo.phototaxis import (  # noqa: E402
+    REACHED_M,
+    level_reach_limit,
+    light_angles,
+    phototaxis,
+    sensor_drive,
+    steering,
+    success_by,
+)
+from aquaevo.run import load_elite, saved_settings  # noqa: E402
+from aquaevo.task.world import build_world  # noqa: E402
+
+EYE_INPUTS = {"sin a (left eye)": 21, "sin a (right eye)": 25, "sin b (left eye)": 23,
+              "sin b (right eye)": 27}
+
+
+def held_out(run: Path, settings, genome) -> dict:
+    path = run / "phototaxis.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    doc = phototaxis(genome, settings.episode, run_seed=settings.run.seed)
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+    return doc
+
+
+def measure(run: Path, n_steering: int) -> dict:
+    settings = saved_settings(run)
+    episode = settings.episode
+    genome, _ = load_elite(run, episode.layout.size)
+    doc = held_out(run, settings, genome)
+    start = episode.task.start
+    analysis = json.loads((run / "analysis.json").read_text()) \
+        if (run / "analysis.json").exists() else None
+    with (run / "history.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    world = build_world(episode)
+    steer, inputs = [], []
+    for r in doc["lights"][:n_steering]:
+        rec = record(genome, world=world, light=r["position"])
+        steer.append(steering(rec, r["position"]))
+        inputs.append(rec.inputs[1:])
+    brain = episode.brain
+    drive = sensor_drive(genome, episode.layout, np.concatenate(inputs), brain.r_max,
+                         brain.omega_max)
+    level = [r for r in doc["lights"] if level_reach_limit(r["position"][1] - start[1])]
+    return {
+        "run": str(run), "creature": episode.creature.kind, "seed": settings.run.seed,
+        "generations": len(rows), "evolution_s": float(rows[-1]["elapsed_s"]),
+        "success_rate": doc["success_rate"], "reached": sum(r["reached"] for r in doc["lights"]),
+        "n_lights": doc["n_lights"], "median_closest_m": doc["median_closest_m"],
+        "level_lights": len(level), "level_reached": sum(r["reached"] for r in level),
+        "fitness": None if analysis is None else analysis["fitness"],
+        "half_dt_pct": None if analysis is None
+        else 100 * (analysis["fitness_half_dt"] / analysis["fitness"] - 1),
+        "quarter_dt_pct": None if analysis is None
+        else 100 * (analysis["fitness_quarter_dt"] / analysis["fitness"] - 1),
+        "converged": None if analysis is None else analysis["timestep_converged"],
+        "turn_gain_deg_s": float(np.median([s["turn_gain_deg_s"] for s in steer])),
+        "towards_share": float(np.median([s["towards_share"] for s in steer
+                                          if s["towards_share"] is not None])),
+        "bend_gain_rad": np.median([s["bend_gain_rad"] for s in steer], axis=0).tolist(),
+        "drive": {name: drive[:, j].tolist() for name, j in EYE_INPUTS.items()},
+        "lights": doc["lights"], "start": list(start),
+        "by_azimuth": success_by(doc["lights"], start, "azimuth"),
+        "by_elevation": success_by(doc["lights"], start, "elevation"),
+    }
+
+
+def pooled(results: list[dict], which: str) -> list[dict]:
+    lights = [r for m in results for r in m["lights"]]
+    return success_by(lights, results[0]["start"], which) if lights else []
+
+
+def fmt(v, f=".2f"):
+    return "-" if v is None else format(v, f)
+
+
+def tables(groups: dict[str, list[dict]]) -> str:
+    out = ["| run | creature | seed | reached (of 32) | success | median closest (m) | "
+           "level lights reached | dt/2 (%) | dt/4 (%) | converged | generations | "
+           "evolution (min) |", "|" + "---|" * 12]
+    for group in groups.values():
+        for m in group:
+            out.append(f"| {Path(m['run']).name} | {m['creature']} | {m['seed']} | "
+                       f"{m['reached']} | {100 * m['success_rate']:.0f} % | "
+                       f"{fmt(m['median_closest_m'])} | {m['level_reached']} / "
+                       f"{m['level_lights']} | {fmt(m['half_dt_pct'], '+.2f')} | "
+                       f"{fmt(m['quarter_dt_pct'], '+.2f')} | "
+                       f"{'-' if m['converged'] is None else ('yes' if m['converged'] else 'no')}"
+                       f" | {m['generations']} | {m['evolution_s'] / 60:.1f} |")
+    for which in ("azimuth", "elevation"):
+        out += ["", f"| {which} (deg) | " + " | ".join(groups) + " |",
+                "|---|" + "---|" * len(groups)]
+        cols = {name: pooled(g, which) for name, g in groups.items()}
+        first = next(iter(cols.values()))
+        for i, b in enumerate(first):
+            cells = [f"{c[i]['reached']} / {c[i]['n']}" for c in cols.values()]
+            out.append(f"| {b['lo']} to {b['hi']} | " + " | ".join(cells) + " |")
+    out += ["", "| run | turn gain (deg/s per sin bearing) | turning towards | bend gain per "
+            "joint (rad, front first) | dR/d sin a, left eye (rad/s) | dR/d sin a, right eye "
+            "(rad/s) |", "|" + "---|" * 6]
+    for group in groups.values():
+        for m in group:
+            d = m["drive"]
+            out.append(f"| {Path(m['run']).name} | {m['turn_gain_deg_s']:+.1f} | "
+                       f"{100 * m['towards_share']:.0f} % | "
+                       + ", ".join(f"{b:+.3f}" for b in m["bend_gain_rad"]) + " | "
+                       + ", ".join(f"{v:+.2f}" for v in d["sin a (left eye)"][0::2]) + " | "
+                       + ", ".join(f"{v:+.2f}" for v in d["sin a (right eye)"][0::2]) + " |")
+    return "\n".join(out)
+
+
+def level_share(lo: float, hi: float, distance_m=(2.0, 4.0)) -> float:
+    """The share of the light distribution with an elevation in [lo, hi] deg that lies within
+    REACHED_M of the start's depth (all a depth-keeping swimmer could reach there)."""
+    e = np.radians(np.linspace(lo, hi, 201))
+    d = np.linspace(*distance_m, 201)
+    return float((np.abs(d[:, None] * np.sin(e[None])) <= REACHED_M).mean())
+
+
+def figure(groups: dict[str, list[dict]], path: Path) -> None:
+    runs = [m for g in groups.values() for m in g]
+    fig = plt.figure(figsize=(max(8.0, 2.3 * len(runs)), 6.6), dpi=100,
+                     layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[1.05, 1])
+    axes = top.subplots(1, len(runs), squeeze=False)[0]
+    for ax, m in zip(axes, runs, strict=True):
+        start = np.asarray(m["start"])
+        for r in m["lights"]:
+            x, y, z = np.asarray(r["position"]) - start
+            level = level_reach_limit(y)
+            ax.plot(z, x, "o" if level else "s", ms=5,
+                    color="tab:green" if r["reached"] else "none",
+                    mec="tab:green" if r["reached"] else ("tab:red" if level else "tab:gray"))
+        ax.plot(0, 0, "^", color="tab:blue", ms=7)
+        ax.set_aspect("equal")
+        ax.set_xlim(-4.3, 4.3)
+        ax.set_ylim(-4.3, 4.3)
+        ax.set_title(f"{m['creature']} seed {m['seed']}: {m['reached']}/{m['n_lights']}",
+                     fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel("right (m)", fontsize=8)
+    axes[0].set_ylabel("ahead (m)", fontsize=8)
+    top.suptitle("held-out lights from above (start: triangle, heading up). Filled: reached "
+                 f"(<= {REACHED_M} m)\ncircles: within {REACHED_M} m of the start's depth; "
+                 "squares: farther above or below it", fontsize=8)
+    for ax, which in zip(bottom.subplots(1, 2), ("azimuth", "elevation"), strict=True):
+        width = 0.8 / len(groups)
+        for j, (name, group) in enumerate(groups.items()):
+            bins = pooled(group, which)
+            x = np.arange(len(bins)) + (j - (len(groups) - 1) / 2) * width
+            ax.bar(x, [100 * (b["rate"] or 0) for b in bins], width, label=name)
+        ax.set_xticks(range(len(bins)), [f"{b['lo']}" for b in bins], fontsize=7)
+        ax.set_xlabel(f"{which} of the light, bins from (deg)"
+                      + (": 0 ahead, 90 right" if which == "azimuth" else ""), fontsize=8)
+        ax.set_ylabel("held-out lights reached (%)", fontsize=8)
+        ax.set_ylim(0, 100)
+        if which == "elevation":  # what a swimmer that keeps its depth can reach at most
+            for i, b in enumerate(bins):
+                ax.plot([i - 0.45, i + 0.45], [100 * level_share(b["lo"], b["hi"])] * 2, "k-",
+                        lw=1.2, label="most a depth-keeping swimmer can reach" if i == 0
+                        else None)
+        ax.legend(frameon=False, fontsize=7)
+    fig.savefig(path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("study", type=Path)
+    parser.add_argument("--compare", type=Path, nargs="*", default=[],
+                        help="other runs (e.g. the flatfish's), a group of their own")
+    parser.add_argument("--steering-lights", type=int, default=8)
+    parser.add_argument("--figure", type=Path)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    runs = sorted((p for p in args.study.glob("*-seed*") if (p / "elite.npz").exists()),
+                  key=lambda p: int(p.name.rsplit("-seed", 1)[1]))
+    groups: dict[str, list[dict]] = {}
+    for run in [*runs, *args.compare]:
+        m = measure(run, args.steering_lights)
+        key = f"{m['creature']} ({run.parent.name})"
+        groups.setdefault(key, []).append(m)
+    print(tables(groups))
+    if args.figure:
+        figure(groups, args.figure)
+    if args.json:
+        slim = {k: [{x: v for x, v in m.items() if x != "lights"} | {
+            "lights": [dict(r, **dict(zip(("azimuth_deg", "elevation_deg", "distance_m"),
+                                          light_angles(r["position"], m["start"]),
+                                          strict=True))) for r in m["lights"]]}
+            for m in g] for k, g in groups.items()}
+        args.json.write_text(json.dumps(slim, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
