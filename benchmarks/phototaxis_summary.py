@@ -37,8 +37,8 @@ from aquaevo.phototaxis import (  # noqa: E402
 from aquaevo.run import load_elite, saved_settings  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
 
-EYE_INPUTS = {"sin a (left eye)": 21, "sin a (right eye)": 25, "sin b (left eye)": 23,
-              "sin b (right eye)": 27}
+EYE_INPUTS = {"sin a (left eye)": 0, "sin a (right eye)": 4, "sin b (left eye)": 2,
+              "sin b (right eye)": 6}  # after the 7 inputs of each actuator (docs/creature.md)
 
 
 def held_out(run: Path, settings, genome) -> dict:
@@ -64,11 +64,22 @@ def measure(run: Path, n_steering: int) -> dict:
     steer, inputs = [], []
     for r in doc["lights"][:n_steering]:
         rec = record(genome, world=world, light=r["position"])
-        steer.append(steering(rec, r["position"]))
-        inputs.append(rec.inputs[1:])
+        if not rec.diverged:
+            steer.append(steering(rec, r["position"]))
+            inputs.append(rec.inputs)
     brain = episode.brain
     drive = sensor_drive(genome, episode.layout, np.concatenate(inputs), brain.r_max,
-                         brain.omega_max)
+                         brain.omega_max) if inputs else None
+    eyes = 7 * episode.creature.n_actuators
+
+    def median(key):
+        values = [x[key] for x in steer if x[key] is not None]
+        return float(np.median(values)) if values else None
+
+    def change(key):
+        if analysis is None or analysis.get(key) is None or analysis.get("fitness") is None:
+            return None
+        return 100 * (analysis[key] / analysis["fitness"] - 1)
     level = [r for r in doc["lights"] if level_reach_limit(r["position"][1] - start[1])]
     return {
         "run": str(run), "creature": episode.creature.kind, "seed": settings.run.seed,
@@ -77,16 +88,16 @@ def measure(run: Path, n_steering: int) -> dict:
         "n_lights": doc["n_lights"], "median_closest_m": doc["median_closest_m"],
         "level_lights": len(level), "level_reached": sum(r["reached"] for r in level),
         "fitness": None if analysis is None else analysis["fitness"],
-        "half_dt_pct": None if analysis is None
-        else 100 * (analysis["fitness_half_dt"] / analysis["fitness"] - 1),
-        "quarter_dt_pct": None if analysis is None
-        else 100 * (analysis["fitness_quarter_dt"] / analysis["fitness"] - 1),
+        "half_dt_pct": change("fitness_half_dt"),
+        "quarter_dt_pct": change("fitness_quarter_dt"),
         "converged": None if analysis is None else analysis["timestep_converged"],
-        "turn_gain_deg_s": float(np.median([s["turn_gain_deg_s"] for s in steer])),
-        "towards_share": float(np.median([s["towards_share"] for s in steer
-                                          if s["towards_share"] is not None])),
-        "bend_gain_rad": np.median([s["bend_gain_rad"] for s in steer], axis=0).tolist(),
-        "drive": {name: drive[:, j].tolist() for name, j in EYE_INPUTS.items()},
+        "turn_gain_deg_s": median("turn_gain_deg_s"),
+        "towards_share": median("towards_share"),
+        "bend_gain_rad": [None if any(x["bend_gain_rad"][j] is None for x in steer) or not steer
+                          else float(np.median([x["bend_gain_rad"][j] for x in steer]))
+                          for j in range(episode.creature.n_actuators)],
+        "drive": None if drive is None
+        else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
         "lights": doc["lights"], "start": list(start),
         "by_azimuth": success_by(doc["lights"], start, "azimuth"),
         "by_elevation": success_by(doc["lights"], start, "elevation"),
@@ -128,12 +139,16 @@ def tables(groups: dict[str, list[dict]]) -> str:
             "(rad/s) |", "|" + "---|" * 6]
     for group in groups.values():
         for m in group:
-            d = m["drive"]
-            out.append(f"| {Path(m['run']).name} | {m['turn_gain_deg_s']:+.1f} | "
-                       f"{100 * m['towards_share']:.0f} % | "
-                       + ", ".join(f"{b:+.3f}" for b in m["bend_gain_rad"]) + " | "
-                       + ", ".join(f"{v:+.2f}" for v in d["sin a (left eye)"][0::2]) + " | "
-                       + ", ".join(f"{v:+.2f}" for v in d["sin a (right eye)"][0::2]) + " |")
+            d = m["drive"] or {}
+
+            def drive(name, d=d):
+                return ", ".join(f"{v:+.2f}" for v in d[name][0::2]) if name in d else "-"
+
+            share = m["towards_share"]
+            out.append(f"| {Path(m['run']).name} | {fmt(m['turn_gain_deg_s'], '+.1f')} | "
+                       f"{'-' if share is None else format(100 * share, '.0f') + ' %'} | "
+                       + ", ".join(fmt(b, "+.3f") for b in m["bend_gain_rad"]) + " | "
+                       + drive("sin a (left eye)") + " | " + drive("sin a (right eye)") + " |")
     return "\n".join(out)
 
 

@@ -59,7 +59,8 @@ def test_recorded_inputs_are_what_the_network_saw(genomes):
     assert rec.inputs.shape == (SHORT.task.steps + 1, world.layout.n_in)
     out = np.tanh(np.tanh(rec.inputs @ p["W1"] + p["b1"]) @ p["W2"] + p["b2"])
     assert np.allclose(out, rec.outputs, rtol=0, atol=1e-12)
-    eyes = rec.inputs[:, 21:29].reshape(-1, 4, 2)  # (sin a, cos a), (sin b, cos b) per eye
+    first = 7 * SHORT.creature.n_actuators  # the eyes' inputs follow the actuators' and phases
+    eyes = rec.inputs[:, first:first + 8].reshape(-1, 4, 2)  # (sin, cos) of a and b per eye
     assert np.allclose((eyes**2).sum(axis=2), 1.0, atol=1e-12)
 
 

@@ -230,3 +230,29 @@ def test_phototaxis_draws_from_the_runs_distribution():
     doc = phototaxis(genome, settings, run_seed=0, n_lights=5)
     for r in doc["lights"]:
         assert 1.5 <= np.linalg.norm(np.array(r["position"]) - [0, 5, 0]) <= 1.6
+
+
+def test_the_shipped_phototaxis_recipe_keeps_the_issues_task():
+    """examples/phototaxis.toml: a built-in creature on many lights from issue 11's default
+    distribution ([2, 4] m, +-30 deg, any azimuth) with the 900-step episode; its brain and
+    optimizer are its own. A generation of its population on two of its lights runs finite."""
+    from pathlib import Path
+
+    from aquaevo.creature import BUILT_IN
+    from aquaevo.settings import Settings, load_settings
+    from aquaevo.task.lights import TrainingLights
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "phototaxis.toml"
+    s = load_settings(path)
+    task, default = s.episode.task, Settings().episode.task
+    assert s.episode.creature.kind in BUILT_IN
+    assert task.n_lights > 0 and task.lights is None
+    assert (task.light_distance_m, task.light_elevation_deg, task.steps) == \
+        (default.light_distance_m, default.light_elevation_deg, default.steps) == \
+        ((2.0, 4.0), 30.0, 900)
+    short = replace(s.episode, task=replace(task, steps=30))
+    lights = TrainingLights(task, seed=0).for_generation()
+    assert lights.shape == (task.n_lights, 3)
+    genomes = random_genomes(short, 3, seed=1)
+    f = Evaluator(short, threads=2).evaluate_multi(genomes, lights[:2], reuse=False).fitness
+    assert np.all(np.isfinite(f)) and np.all(f > 0)

@@ -113,6 +113,20 @@ def test_the_ray_backend_gives_the_local_history_whatever_the_actors(reference, 
                 if str(tmp_path) in cmdline(int(p))]
 
 
+def test_a_multi_light_run_on_ray_is_the_local_one(tmp_path):
+    """The phototaxis recipe's kind of run (the fish, a small brain with biases, full CMA-ES, 2
+    lights drawn anew every generation) gives the same history on Ray as locally."""
+    cfg = tmp_path / "lights.toml"
+    cfg.write_text('[creature]\nkind = "fish"\n[brain]\nhidden = 4\nbiases = true\n'
+                   '[task]\nsteps = 30\nn_lights = 2\nresample_lights = true\n'
+                   '[optimizer]\nkind = "cmaes"\n[cmaes]\npopulation = 6\ninit_best_of = 6\n'
+                   '[run]\ngenerations = 3\n')
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "local", "--quiet")
+    aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ray", "--backend", "ray", "--quiet")
+    assert np.array_equal(columns(tmp_path / "ray"), columns(tmp_path / "local"))
+    assert len(columns(tmp_path / "local")) == 3
+
+
 def test_a_killed_ray_worker_costs_time_not_results(reference, tmp_path):
     cfg, local = reference
     run = tmp_path / "run"

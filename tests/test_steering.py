@@ -65,6 +65,27 @@ def test_steering_measures_a_known_turn():
     assert out["bend_gain_rad"] == pytest.approx([0.1], rel=1e-2)  # the joint follows sin(bearing)
 
 
+def test_steering_measures_a_turn_proportional_to_the_bearing():
+    """A head whose turn rate is k sin(bearing) towards a far light: the bearing decays as
+    tan(b / 2) = tan(b0 / 2) exp(-k t), and the measured gain is k (in deg/s)."""
+    k, b0, dt, steps = 0.5, math.radians(150), 1 / 60, 600
+    t = np.arange(steps + 1) * dt
+    b = 2 * np.arctan(math.tan(b0 / 2) * np.exp(-k * t))
+    light = START + np.array([0.0, 0.0, 1e6])  # far on the right: its direction stays +z
+    heading = math.pi / 2 - b
+    theta = -heading  # a rotation by theta about +y heads the x axis at -theta
+    quat = np.stack([np.cos(theta / 2), 0 * t, np.sin(theta / 2), 0 * t], axis=1)
+    eyes = np.repeat(START[None, None], steps + 1, axis=0).repeat(2, axis=1)
+    rec = SimpleNamespace(time=t, body_quat=quat[:, None], sensor_pos=eyes,
+                          joint_angle=np.zeros((steps + 1, 1)), Omega=np.full((steps + 1, 1), 0.0))
+    out = steering(rec, light)
+    assert out["turn_gain_deg_s"] == pytest.approx(math.degrees(k), rel=0.03)
+    assert out["towards_share"] == 1.0
+    mirrored = SimpleNamespace(**{**vars(rec), "body_quat": quat[:, None] * [1, 1, -1, 1]})
+    away = steering(mirrored, START + np.array([0.0, 0.0, -1e6]))  # the same turn, mirrored
+    assert away["turn_gain_deg_s"] == pytest.approx(math.degrees(k), rel=0.03)
+
+
 def test_steering_sign_turning_away():
     light = light_at(-90, 0)  # on the left (-z); turning right (towards +z) goes away from it
     out = steering(turning(-0.2, light, steps=120), light)

@@ -105,7 +105,9 @@ def success_by(lights: list[dict], start, which: str, edges=None) -> list[dict]:
     out = []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         last = hi == edges[-1]
-        inside = (angles >= lo) & ((angles <= hi + 1e-9) if last else (angles < hi))
+        first = lo == edges[0]
+        inside = ((angles >= lo - 1e-9) if first else (angles >= lo)) & \
+            ((angles <= hi + 1e-9) if last else (angles < hi))
         n = int(inside.sum())
         out.append({"lo": lo, "hi": hi, "n": n, "reached": int(reached[inside].sum()),
                     "rate": float(reached[inside].mean()) if n else None})
@@ -123,17 +125,18 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def steering(rec, light, window_s: float = 0.5) -> dict:
+def steering(rec, light) -> dict:
     """How the creature turns towards ``light`` in one recorded episode (top view).
 
     bearing: the light's direction from the eyes' mean, minus the head's heading (its x axis
     projected on the horizontal plane), positive when the light is on the head's +z side;
-    turn rate: the heading's change over ``window_s`` (a beat or so, which averages out the
-    wagging of the head), centred. Returns the least-squares slope of the turn rate on
+    turn rate: the heading's change over one beat (the period of the median oscillator
+    frequency, between 0.25 and 2 s; a central difference over a whole period cancels the
+    head's periodic wag), centred. Returns the least-squares slope of the turn rate on
     sin(bearing) (deg/s; positive: it turns towards the light), the share of the time, among
     control steps with the light more than 15 deg off the heading, that it turns towards it, and
-    per actuator the slope of its joint angle (averaged over the window) on sin(bearing)
-    (rad; which joint bends to which side)."""
+    per actuator the slope of its joint angle (averaged over the beat) on sin(bearing) (rad;
+    which joint bends to which side). None where the episode is too short to tell."""
     light = np.asarray(light, dtype=float)
     w, x, y, z = rec.body_quat[:, 0].T  # the head's forward axis (first column of its matrix)
     fx, fz = 1 - 2 * (y * y + z * z), 2 * (x * z - w * y)
@@ -141,16 +144,27 @@ def steering(rec, light, window_s: float = 0.5) -> dict:
     eyes = rec.sensor_pos.mean(axis=1)
     bearing = _wrap(np.arctan2(light[2] - eyes[:, 2], light[0] - eyes[:, 0]) - heading)
     dt = float(rec.time[1] - rec.time[0])
-    h = max(1, int(round(window_s / dt / 2)))
+    omega = getattr(rec, "Omega", None)
+    omega = float(np.median(omega)) if omega is not None and np.size(omega) else 0.0
+    period = min(max(2 * np.pi / omega if omega > 0 else 0.5, 0.25), 2.0)
+    h = max(1, int(round(period / dt / 2)))
     i = np.arange(h, len(heading) - h)
+    none = {"turn_gain_deg_s": None, "towards_share": None,
+            "bend_gain_rad": [None] * rec.joint_angle.shape[1]}
+    if len(i) < 3:
+        return none
     rate = np.degrees(heading[i + h] - heading[i - h]) / (2 * h * dt)
     s = np.sin(bearing[i])
     kernel = np.ones(2 * h + 1) / (2 * h + 1)
     bend = np.stack([np.convolve(q, kernel, mode="valid") for q in rec.joint_angle.T], axis=1)
     off = np.abs(bearing[i]) > math.radians(15)
+    if np.ptp(s) == 0:
+        return none | {"towards_share": float(np.mean(np.sign(rate[off]) ==
+                                                       np.sign(bearing[i][off])))
+                       if off.any() else None}
 
     def slope(y):
-        return float((s @ (y - y.mean())) / (s @ (s - s.mean()))) if np.ptp(s) > 0 else 0.0
+        return float((s @ (y - y.mean())) / (s @ (s - s.mean())))
 
     return {"turn_gain_deg_s": slope(rate),
             "towards_share": float(np.mean(np.sign(rate[off]) == np.sign(bearing[i][off])))
