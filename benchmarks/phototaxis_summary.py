@@ -4,7 +4,8 @@ For every run directory ``STUDY/<name>-seed<S>/`` (and each ``--compare`` run): 
 (``phototaxis.json``, what ``aquaevo phototaxis DIR --json`` prints: 32 lights drawn with the
 run's default held-out seed; computed and saved when missing), its ``analysis.json`` (the
 convergence check on the task's own light, written by ``aquaevo sweep``), and its steering,
-measured on the episodes of the first ``--steering-lights`` held-out lights
+measured on the episodes of the first ``--steering-lights`` held-out lights (default all), and
+for every light the closest its eyes came to it seen from above (in the horizontal plane)
 (``aquaevo.phototaxis.steering`` and ``sensor_drive``). Prints markdown; writes the figure and a
 JSON of every number printed.
 Usage: python benchmarks/phototaxis_summary.py runs/phototaxis [--compare RUN ...]
@@ -62,9 +63,15 @@ def measure(run: Path, n_steering: int) -> dict:
         rows = list(csv.DictReader(f))
     world = build_world(episode)
     steer, inputs = [], []
-    for r in doc["lights"][:n_steering]:
+    flat = []  # per light: the closest the eyes' mean came to it in the horizontal plane (m)
+    for k, r in enumerate(doc["lights"]):
         rec = record(genome, world=world, light=r["position"])
-        if not rec.diverged:
+        if rec.diverged:
+            flat.append(None)
+            continue
+        gap = rec.sensor_pos.mean(axis=1) - np.asarray(r["position"])
+        flat.append(float(np.hypot(gap[:, 0], gap[:, 2]).min()))
+        if k < n_steering:
             steer.append(steering(rec, r["position"]))
             inputs.append(rec.inputs)
     brain = episode.brain
@@ -87,6 +94,7 @@ def measure(run: Path, n_steering: int) -> dict:
         "success_rate": doc["success_rate"], "reached": sum(r["reached"] for r in doc["lights"]),
         "n_lights": doc["n_lights"], "median_closest_m": doc["median_closest_m"],
         "level_lights": len(level), "level_reached": sum(r["reached"] for r in level),
+        "horizontal_reached": sum(f is not None and f <= REACHED_M for f in flat),
         "fitness": None if analysis is None else analysis["fitness"],
         "half_dt_pct": change("fitness_half_dt"),
         "quarter_dt_pct": change("fitness_quarter_dt"),
@@ -98,14 +106,21 @@ def measure(run: Path, n_steering: int) -> dict:
                           for j in range(episode.creature.n_actuators)],
         "drive": None if drive is None
         else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
-        "lights": doc["lights"], "start": list(start),
+        "lights": [dict(r, horizontal_closest_m=f) for r, f in zip(doc["lights"], flat,
+                                                                    strict=True)],
+        "start": list(start),
         "by_azimuth": success_by(doc["lights"], start, "azimuth"),
         "by_elevation": success_by(doc["lights"], start, "elevation"),
     }
 
 
-def pooled(results: list[dict], which: str) -> list[dict]:
+def pooled(results: list[dict], which: str, from_above: bool = False) -> list[dict]:
+    """Success by azimuth or elevation over the runs' lights (``from_above``: reached seen from
+    above, in the horizontal plane)."""
     lights = [r for m in results for r in m["lights"]]
+    if from_above:
+        lights = [dict(r, reached=r["horizontal_closest_m"] is not None and
+                       r["horizontal_closest_m"] <= REACHED_M) for r in lights]
     return success_by(lights, results[0]["start"], which) if lights else []
 
 
@@ -115,14 +130,15 @@ def fmt(v, f=".2f"):
 
 def tables(groups: dict[str, list[dict]]) -> str:
     out = ["| run | creature | seed | reached (of 32) | success | median closest (m) | "
-           "level lights reached | dt/2 (%) | dt/4 (%) | converged | generations | "
-           "evolution (min) |", "|" + "---|" * 12]
+           "level lights reached | reached from above | dt/2 (%) | dt/4 (%) | converged | "
+           "generations | evolution (min) |", "|" + "---|" * 13]
     for group in groups.values():
         for m in group:
             out.append(f"| {Path(m['run']).name} | {m['creature']} | {m['seed']} | "
                        f"{m['reached']} | {100 * m['success_rate']:.0f} % | "
                        f"{fmt(m['median_closest_m'])} | {m['level_reached']} / "
-                       f"{m['level_lights']} | {fmt(m['half_dt_pct'], '+.2f')} | "
+                       f"{m['level_lights']} | {m['horizontal_reached']} | "
+                       f"{fmt(m['half_dt_pct'], '+.2f')} | "
                        f"{fmt(m['quarter_dt_pct'], '+.2f')} | "
                        f"{'-' if m['converged'] is None else ('yes' if m['converged'] else 'no')}"
                        f" | {m['generations']} | {m['evolution_s'] / 60:.1f} |")
@@ -130,9 +146,11 @@ def tables(groups: dict[str, list[dict]]) -> str:
         out += ["", f"| {which} (deg) | " + " | ".join(groups) + " |",
                 "|---|" + "---|" * len(groups)]
         cols = {name: pooled(g, which) for name, g in groups.items()}
+        above = {name: pooled(g, which, from_above=True) for name, g in groups.items()}
         first = next(iter(cols.values()))
         for i, b in enumerate(first):
-            cells = [f"{c[i]['reached']} / {c[i]['n']}" for c in cols.values()]
+            cells = [f"{c[i]['reached']} / {c[i]['n']} ({above[k][i]['reached']} seen from "
+                     "above)" for k, c in cols.items()]
             out.append(f"| {b['lo']} to {b['hi']} | " + " | ".join(cells) + " |")
     out += ["", "| run | turn gain (deg/s per sin bearing) | turning towards | bend gain per "
             "joint (rad, front first) | dR/d sin a, left eye (rad/s) | dR/d sin a, right eye "
@@ -171,9 +189,11 @@ def figure(groups: dict[str, list[dict]], path: Path) -> None:
         for r in m["lights"]:
             x, y, z = np.asarray(r["position"]) - start
             level = level_reach_limit(y)
-            ax.plot(z, x, "o" if level else "s", ms=5,
-                    color="tab:green" if r["reached"] else "none",
-                    mec="tab:green" if r["reached"] else ("tab:red" if level else "tab:gray"))
+            above = r["horizontal_closest_m"] is not None and \
+                r["horizontal_closest_m"] <= REACHED_M
+            color = "tab:green" if r["reached"] else ("tab:orange" if above else "none")
+            ax.plot(z, x, "o" if level else "s", ms=5, color=color,
+                    mec="tab:red" if color == "none" else color)
         ax.plot(0, 0, "^", color="tab:blue", ms=7)
         ax.set_aspect("equal")
         ax.set_xlim(-4.3, 4.3)
@@ -183,26 +203,32 @@ def figure(groups: dict[str, list[dict]], path: Path) -> None:
         ax.tick_params(labelsize=7)
         ax.set_xlabel("right (m)", fontsize=8)
     axes[0].set_ylabel("ahead (m)", fontsize=8)
-    top.suptitle("held-out lights from above (start: triangle, heading up). Filled: reached "
-                 f"(<= {REACHED_M} m)\ncircles: within {REACHED_M} m of the start's depth; "
-                 "squares: farther above or below it", fontsize=8)
+    top.suptitle("held-out lights from above (start: triangle, heading up). Green: reached "
+                 f"(<= {REACHED_M} m); orange: reached seen from above only; open: missed.\n"
+                 f"Circles: within {REACHED_M} m of the start's depth; squares: farther above or "
+                 "below it", fontsize=8)
     for ax, which in zip(bottom.subplots(1, 2), ("azimuth", "elevation"), strict=True):
         width = 0.8 / len(groups)
         for j, (name, group) in enumerate(groups.items()):
             bins = pooled(group, which)
             x = np.arange(len(bins)) + (j - (len(groups) - 1) / 2) * width
-            ax.bar(x, [100 * (b["rate"] or 0) for b in bins], width, label=name)
+            above = pooled(group, which, from_above=True)
+            bar = ax.bar(x, [100 * (b["rate"] or 0) for b in above], width, alpha=0.3,
+                         label=f"{name}, seen from above")
+            ax.bar(x, [100 * (b["rate"] or 0) for b in bins], width, label=name,
+                   color=bar.patches[0].get_facecolor()[:3])
         ax.set_xticks(range(len(bins)), [f"{b['lo']}" for b in bins], fontsize=7)
         ax.set_xlabel(f"{which} of the light, bins from (deg)"
                       + (": 0 ahead, 90 right" if which == "azimuth" else ""), fontsize=8)
         ax.set_ylabel("held-out lights reached (%)", fontsize=8)
-        ax.set_ylim(0, 100)
+        ax.set_ylim(0, 140)
+        ax.set_yticks(range(0, 101, 20))
         if which == "elevation":  # what a swimmer that keeps its depth can reach at most
             for i, b in enumerate(bins):
                 ax.plot([i - 0.45, i + 0.45], [100 * level_share(b["lo"], b["hi"])] * 2, "k-",
                         lw=1.2, label="most a depth-keeping swimmer can reach" if i == 0
                         else None)
-        ax.legend(frameon=False, fontsize=7)
+        ax.legend(frameon=False, fontsize=6.5, ncol=2, loc="upper center")
     fig.savefig(path)
 
 
@@ -211,7 +237,7 @@ def main() -> None:
     parser.add_argument("study", type=Path)
     parser.add_argument("--compare", type=Path, nargs="*", default=[],
                         help="other runs (e.g. the flatfish's), a group of their own")
-    parser.add_argument("--steering-lights", type=int, default=8)
+    parser.add_argument("--steering-lights", type=int, default=32)
     parser.add_argument("--figure", type=Path)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
