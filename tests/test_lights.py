@@ -256,3 +256,29 @@ def test_the_shipped_phototaxis_recipe_keeps_the_issues_task():
     genomes = random_genomes(short, 3, seed=1)
     f = Evaluator(short, threads=2).evaluate_multi(genomes, lights[:2], reuse=False).fitness
     assert np.all(np.isfinite(f)) and np.all(f > 0)
+
+
+@pytest.mark.parametrize("optimizer", [
+    {"kind": "ga"}, {"kind": "cmaes"}, {"kind": "sep-cmaes"}, {"kind": "nevergrad"}],
+    ids=lambda o: o["kind"])
+def test_every_optimizer_trains_on_resampled_lights(tmp_path, optimizer):
+    """Each optimizer on 2 lights drawn anew every generation: a finite history of multi-light
+    fitness (the mean of eq. (4) over the motionless; a random genome scores near 1), each
+    generation's evaluations P (+1 motionless) x 2, and the same history again."""
+    from aquaevo.run import evolve
+    from aquaevo.settings import replace_settings
+
+    section = {"sep-cmaes": "cmaes"}.get(optimizer["kind"], optimizer["kind"])
+    extra = {} if section == "ga" else {section: {"population": 6}}
+    settings = replace_settings(_small(n_lights=2, resample_lights=True, steps=30),
+                                optimizer=optimizer, **extra)
+    for name in ("a", "b"):
+        evolve(settings, tmp_path / name, threads=2, progress=False)
+    a = (tmp_path / "a" / "history.csv").read_text().splitlines()
+    b = (tmp_path / "b" / "history.csv").read_text().splitlines()
+    rows = [r.split(",") for r in a[1:]]
+    assert len(rows) == 3 and [r[:5] for r in rows] == [r.split(",")[:5] for r in b[1:]]
+    best = np.array([float(r[1]) for r in rows])
+    assert np.all(np.isfinite(best)) and np.all((best > 0.5) & (best < 1.5))
+    population = 8 if section == "ga" else 6
+    assert [int(r[-1]) for r in rows] == [2 * (population + 1) * (g + 1) for g in range(3)]
