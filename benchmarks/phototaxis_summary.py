@@ -64,13 +64,16 @@ def measure(run: Path, n_steering: int) -> dict:
     world = build_world(episode)
     steer, inputs = [], []
     flat = []  # per light: the closest the eyes' mean came to it in the horizontal plane (m)
+    depth = 0.0  # the most the eyes' height changed in any episode (m)
     for k, r in enumerate(doc["lights"]):
         rec = record(genome, world=world, light=r["position"])
         if rec.diverged:
             flat.append(None)
             continue
-        gap = rec.sensor_pos.mean(axis=1) - np.asarray(r["position"])
+        eyes = rec.sensor_pos.mean(axis=1)
+        gap = eyes - np.asarray(r["position"])
         flat.append(float(np.hypot(gap[:, 0], gap[:, 2]).min()))
+        depth = max(depth, float(np.abs(eyes[:, 1] - eyes[0, 1]).max()))
         if k < n_steering:
             steer.append(steering(rec, r["position"]))
             inputs.append(rec.inputs)
@@ -95,6 +98,7 @@ def measure(run: Path, n_steering: int) -> dict:
         "n_lights": doc["n_lights"], "median_closest_m": doc["median_closest_m"],
         "level_lights": len(level), "level_reached": sum(r["reached"] for r in level),
         "horizontal_reached": sum(f is not None and f <= REACHED_M for f in flat),
+        "depth_change_m": depth,
         "fitness": None if analysis is None else analysis["fitness"],
         "half_dt_pct": change("fitness_half_dt"),
         "quarter_dt_pct": change("fitness_quarter_dt"),
@@ -130,14 +134,15 @@ def fmt(v, f=".2f"):
 
 def tables(groups: dict[str, list[dict]]) -> str:
     out = ["| run | creature | seed | reached (of 32) | success | median closest (m) | "
-           "level lights reached | reached from above | dt/2 (%) | dt/4 (%) | converged | "
-           "generations | evolution (min) |", "|" + "---|" * 13]
+           "level lights reached | reached from above | depth change (m) | dt/2 (%) | dt/4 (%) | "
+           "converged | generations | evolution (min) |", "|" + "---|" * 14]
     for group in groups.values():
         for m in group:
             out.append(f"| {Path(m['run']).name} | {m['creature']} | {m['seed']} | "
                        f"{m['reached']} | {100 * m['success_rate']:.0f} % | "
                        f"{fmt(m['median_closest_m'])} | {m['level_reached']} / "
                        f"{m['level_lights']} | {m['horizontal_reached']} | "
+                       f"{m['depth_change_m']:.2f} | "
                        f"{fmt(m['half_dt_pct'], '+.2f')} | "
                        f"{fmt(m['quarter_dt_pct'], '+.2f')} | "
                        f"{'-' if m['converged'] is None else ('yes' if m['converged'] else 'no')}"
