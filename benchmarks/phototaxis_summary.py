@@ -65,15 +65,18 @@ def measure(run: Path, n_steering: int) -> dict:
     steer, inputs = [], []
     flat = []  # per light: the closest the eyes' mean came to it in the horizontal plane (m)
     depth = 0.0  # the most the eyes' height changed in any episode (m)
+    paths = []  # the eyes' mean every 0.1 s, per light (for the figure of paths)
     for k, r in enumerate(doc["lights"]):
         rec = record(genome, world=world, light=r["position"])
         if rec.diverged:
             flat.append(None)
+            paths.append(None)
             continue
         eyes = rec.sensor_pos.mean(axis=1)
         gap = eyes - np.asarray(r["position"])
         flat.append(float(np.hypot(gap[:, 0], gap[:, 2]).min()))
         depth = max(depth, float(np.abs(eyes[:, 1] - eyes[0, 1]).max()))
+        paths.append(eyes[::6])
         if k < n_steering:
             steer.append(steering(rec, r["position"]))
             inputs.append(rec.inputs)
@@ -112,7 +115,7 @@ def measure(run: Path, n_steering: int) -> dict:
         else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
         "lights": [dict(r, horizontal_closest_m=f) for r, f in zip(doc["lights"], flat,
                                                                     strict=True)],
-        "start": list(start),
+        "start": list(start), "paths": paths,
         "by_azimuth": success_by(doc["lights"], start, "azimuth"),
         "by_elevation": success_by(doc["lights"], start, "elevation"),
     }
@@ -235,6 +238,37 @@ def figure(groups: dict[str, list[dict]], path: Path) -> None:
                         else None)
         ax.legend(frameon=False, fontsize=6.5, ncol=2, loc="upper center")
     fig.savefig(path)
+    paths_figure([g[0] for g in groups.values()], path.with_name(path.stem + "_paths.png"))
+
+
+def paths_figure(runs: list[dict], path: Path) -> None:
+    """The paths of the eyes from above, one panel per run, towards each of its held-out lights
+    (a path and its light share a colour; filled: reached)."""
+    fig, axes = plt.subplots(1, len(runs), figsize=(3.3 * len(runs), 3.6), dpi=100,
+                             squeeze=False, layout="constrained")
+    colors = plt.get_cmap("hsv")
+    for ax, m in zip(axes[0], runs, strict=True):
+        start = np.asarray(m["start"])
+        for r, p in zip(m["lights"], m["paths"], strict=True):
+            if p is None:  # diverged
+                continue
+            az = light_angles(r["position"], start)[0]
+            c = colors((az + 180) / 360)
+            ax.plot(p[:, 2] - start[2], p[:, 0] - start[0], "-", color=c, lw=0.8)
+            x, _, z = np.asarray(r["position"]) - start
+            ax.plot(z, x, "o", ms=5, color=c if r["reached"] else "none", mec=c)
+        ax.plot(0, 0, "^", color="k", ms=7)
+        ax.set_aspect("equal")
+        ax.set_xlim(-4.3, 4.3)
+        ax.set_ylim(-4.3, 4.3)
+        ax.set_xlabel("right (m)", fontsize=8)
+        ax.set_ylabel("ahead (m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.set_title(f"{m['creature']} seed {m['seed']} ({Path(m['run']).parent.name}): "
+                     f"{m['reached']}/{m['n_lights']}", fontsize=8)
+    fig.suptitle("the eyes' paths from above, 15 s towards each held-out light (same colour; "
+                 "filled: reached)", fontsize=8)
+    fig.savefig(path)
 
 
 def main() -> None:
@@ -257,7 +291,7 @@ def main() -> None:
     if args.figure:
         figure(groups, args.figure)
     if args.json:
-        slim = {k: [{x: v for x, v in m.items() if x != "lights"} | {
+        slim = {k: [{x: v for x, v in m.items() if x not in ("lights", "paths")} | {
             "lights": [dict(r, **dict(zip(("azimuth_deg", "elevation_deg", "distance_m"),
                                           light_angles(r["position"], m["start"]),
                                           strict=True))) for r in m["lights"]]}
