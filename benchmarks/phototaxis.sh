@@ -3,8 +3,9 @@
 # `aquaevo sweep` (finished runs kept, unfinished ones resumed; each run also gets analysis.json,
 # the convergence check on the task's light); the same recipe with the flatfish (`--creature
 # flatfish`, seed 0) for comparison; then `aquaevo phototaxis --json` of every elite (32 held-out
-# lights, the default held-out seed) and the tables, the figure and its JSON, with the seed-0
-# flatfish of the reproduction study (one light straight ahead) beside them.
+# lights, the default held-out seed) and the tables (the held-out test at dt/2 and dt/4 too), the
+# figure and its JSON, with the seed-0 flatfish of the reproduction study (one light straight
+# ahead) beside them.
 # Usage: bash benchmarks/phototaxis.sh [OUT_DIR]   (default runs/phototaxis; SEEDS overrides, as a
 # sweep SPEC, e.g. 0-4; FLATFISH_SEEDS the flatfish's, e.g. "0 1", empty for none; COMPARE: more
 # run directories to compare, default runs/swimmers/flatfish-seed0 when it exists)
@@ -35,4 +36,4 @@ for run in "$out"/*-seed*/ "${compare[@]}"; do
     "$bin" phototaxis "$run" --json > "$run/phototaxis.json"
 done
 "$py" benchmarks/phototaxis_summary.py "$out" --compare "${compare[@]}" \
-  --figure docs/figures/phototaxis.png --json docs/figures/phototaxis.json
+  --figure docs/figures/phototaxis.png --json docs/figures/phototaxis.json --finer

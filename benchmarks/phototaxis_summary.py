@@ -7,7 +7,7 @@ convergence check on the task's own light, written by ``aquaevo sweep``), and it
 measured on the episodes of the first ``--steering-lights`` held-out lights (default all), and
 for every light the closest its eyes came to it seen from above (in the horizontal plane)
 (``aquaevo.phototaxis.steering`` and ``sensor_drive``). Prints markdown; writes the figure and a
-JSON of every number printed.
+JSON of every number printed; with ``--finer`` also the held-out test at dt/2 and dt/4.
 Usage: python benchmarks/phototaxis_summary.py runs/phototaxis [--compare RUN ...]
        [--figure docs/figures/phototaxis.png] [--json docs/figures/phototaxis.json]
 """
@@ -37,6 +37,7 @@ from aquaevo.phototaxis import (  # noqa: E402
 )
 from aquaevo.run import load_elite, saved_settings  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
+from aquaevo.validate_creature import refined  # noqa: E402
 
 EYE_INPUTS = {"sin a (left eye)": 0, "sin a (right eye)": 4, "sin b (left eye)": 2,
               "sin b (right eye)": 6}  # after the 7 inputs of each actuator (docs/creature.md)
@@ -271,6 +272,19 @@ def paths_figure(runs: list[dict], path: Path) -> None:
     fig.savefig(path)
 
 
+def finer(run: Path) -> str:
+    """The held-out test of ``run`` again at dt/2 and dt/4 (the same lights): one table row."""
+    settings = saved_settings(run)
+    genome, _ = load_elite(run, settings.episode.layout.size)
+    cells = []
+    for factor in (1, 2, 4):
+        doc = phototaxis(genome, refined(settings.episode, factor), run_seed=settings.run.seed) \
+            if factor > 1 else held_out(run, settings, genome)
+        cells.append(f"{sum(r['reached'] for r in doc['lights'])} / {doc['n_lights']}, "
+                     f"{fmt(doc['median_closest_m'])}")
+    return f"| {run.parent.name}/{run.name} | " + " | ".join(cells) + " |"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("study", type=Path)
@@ -279,6 +293,8 @@ def main() -> None:
     parser.add_argument("--steering-lights", type=int, default=32)
     parser.add_argument("--figure", type=Path)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--finer", action="store_true",
+                        help="also the held-out test at dt/2 and dt/4 (6 times the simulation)")
     args = parser.parse_args()
     runs = sorted((p for p in args.study.glob("*-seed*") if (p / "elite.npz").exists()),
                   key=lambda p: int(p.name.rsplit("-seed", 1)[1]))
@@ -287,7 +303,13 @@ def main() -> None:
         m = measure(run, args.steering_lights)
         key = f"{m['creature']} ({run.parent.name})"
         groups.setdefault(key, []).append(m)
+    if not groups:
+        parser.error(f"no run directory with an elite.npz in {args.study} or --compare")
     print(tables(groups))
+    if args.finer:
+        print("\n| run | reached, median closest (m): dt | dt/2 | dt/4 |\n|---|---|---|---|")
+        for run in [*runs, *args.compare]:
+            print(finer(run), flush=True)
     if args.figure:
         figure(groups, args.figure)
     if args.json:
