@@ -31,6 +31,7 @@ from aquaevo.phototaxis import (  # noqa: E402
     level_reach_limit,
     light_angles,
     phototaxis,
+    seen_from_above,
     sensor_drive,
     steering,
     success_by,
@@ -95,13 +96,14 @@ def measure(run: Path, n_steering: int) -> dict:
             return None
         return 100 * (analysis[key] / analysis["fitness"] - 1)
     level = [r for r in doc["lights"] if level_reach_limit(r["position"][1] - start[1])]
+    lights = [dict(r, horizontal_closest_m=f) for r, f in zip(doc["lights"], flat, strict=True)]
     return {
         "run": str(run), "creature": episode.creature.kind, "seed": settings.run.seed,
         "generations": len(rows), "evolution_s": float(rows[-1]["elapsed_s"]),
         "success_rate": doc["success_rate"], "reached": sum(r["reached"] for r in doc["lights"]),
         "n_lights": doc["n_lights"], "median_closest_m": doc["median_closest_m"],
         "level_lights": len(level), "level_reached": sum(r["reached"] for r in level),
-        "horizontal_reached": sum(f is not None and f <= REACHED_M for f in flat),
+        "horizontal_reached": sum(map(seen_from_above, lights)),
         "depth_change_m": depth,
         "fitness": None if analysis is None else analysis["fitness"],
         "half_dt_pct": change("fitness_half_dt"),
@@ -114,8 +116,7 @@ def measure(run: Path, n_steering: int) -> dict:
                           for j in range(episode.creature.n_actuators)],
         "drive": None if drive is None
         else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
-        "lights": [dict(r, horizontal_closest_m=f) for r, f in zip(doc["lights"], flat,
-                                                                    strict=True)],
+        "lights": lights,
         "start": list(start), "paths": paths,
         "by_azimuth": success_by(doc["lights"], start, "azimuth"),
         "by_elevation": success_by(doc["lights"], start, "elevation"),
@@ -127,8 +128,7 @@ def pooled(results: list[dict], which: str, from_above: bool = False) -> list[di
     above, in the horizontal plane)."""
     lights = [r for m in results for r in m["lights"]]
     if from_above:
-        lights = [dict(r, reached=r["horizontal_closest_m"] is not None and
-                       r["horizontal_closest_m"] <= REACHED_M) for r in lights]
+        lights = [dict(r, reached=seen_from_above(r)) for r in lights]
     return success_by(lights, results[0]["start"], which) if lights else []
 
 
@@ -198,9 +198,8 @@ def figure(groups: dict[str, list[dict]], path: Path) -> None:
         for r in m["lights"]:
             x, y, z = np.asarray(r["position"]) - start
             level = level_reach_limit(y)
-            above = r["horizontal_closest_m"] is not None and \
-                r["horizontal_closest_m"] <= REACHED_M
-            color = "tab:green" if r["reached"] else ("tab:orange" if above else "none")
+            color = "tab:green" if r["reached"] else ("tab:orange" if seen_from_above(r)
+                                                      else "none")
             ax.plot(z, x, "o" if level else "s", ms=5, color=color,
                     mec="tab:red" if color == "none" else color)
         ax.plot(0, 0, "^", color="tab:blue", ms=7)

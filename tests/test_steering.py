@@ -47,7 +47,8 @@ def turning(rate_rad_s, light, steps=300, dt=1 / 60, radius=0.0):
     heading = np.arctan2(-np.sin(theta), np.cos(theta))  # +y rotation turns x towards -z
     bearing = np.arctan2(light[2] - START[2], light[0] - START[0]) - heading
     return SimpleNamespace(time=t, body_quat=quat[:, None], sensor_pos=eyes,
-                           joint_angle=0.1 * np.sin(bearing)[:, None])
+                           joint_angle=0.1 * np.sin(bearing)[:, None],
+                           Omega=np.zeros((steps + 1, 1)))
 
 
 def test_steering_measures_a_known_turn():

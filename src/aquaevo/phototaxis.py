@@ -67,10 +67,8 @@ def format_phototaxis(doc: dict, start) -> str:
              f"{doc['median_closest_m']:.2f} m",
              "  azimuth  elevation  distance  closest  final  reached"]
     for r in doc["lights"]:
-        v = np.array(r["position"]) - np.asarray(start)
-        dist = float(np.linalg.norm(v))
-        az = math.degrees(math.atan2(v[2], v[0])) % 360
-        el = math.degrees(math.asin(v[1] / dist))
+        az, el, dist = light_angles(r["position"], start)
+        az %= 360
 
         def m(x):
             return "n/a" if x is None else f"{x:.2f}"
@@ -114,6 +112,13 @@ def success_by(lights: list[dict], start, which: str, edges=None) -> list[dict]:
     return out
 
 
+def seen_from_above(light: dict) -> bool:
+    """Whether a light of the summary (with its ``horizontal_closest_m``) was reached seen from
+    above: the eyes came within REACHED_M of it in the horizontal plane."""
+    d = light.get("horizontal_closest_m")
+    return d is not None and d <= REACHED_M
+
+
 def level_reach_limit(vertical_offset_m: float) -> bool:
     """Whether a light this far above or below the start depth can be reached at all by a
     creature that keeps its depth (a swimmer with vertical hinges only, righted by its
@@ -144,8 +149,7 @@ def steering(rec, light) -> dict:
     eyes = rec.sensor_pos.mean(axis=1)
     bearing = _wrap(np.arctan2(light[2] - eyes[:, 2], light[0] - eyes[:, 0]) - heading)
     dt = float(rec.time[1] - rec.time[0])
-    omega = getattr(rec, "Omega", None)
-    omega = float(np.median(omega)) if omega is not None and np.size(omega) else 0.0
+    omega = float(np.median(rec.Omega)) if np.size(rec.Omega) else 0.0
     period = min(max(2 * np.pi / omega if omega > 0 else 0.5, 0.25), 2.0)
     h = max(1, int(round(period / dt / 2)))
     i = np.arange(h, len(heading) - h)
