@@ -1,7 +1,7 @@
 """The timestep convergence of evolved elites, and what their joints do at the limits.
 
 For each run directory: the elite's fitness at the run's timestep dt and at finer ones (dt/2, dt/4
-by default: the criterion of ``aquaevo.validate_creature``), and at each, the largest joint angle
+by default: the criterion of ``aquaevo.measure.convergence``), and at each, the largest joint angle
 over its limit (1.00 = exactly at the limit; more: the soft limit constraint gave way) and the
 share of control steps each joint spends within 2 % of a limit. ``--set brain.limit_brake=0``
 re-simulates the same genome with a setting changed (a different controller, for comparison).
@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from aquaevo.analysis import joint_limits
 from aquaevo.evaluate import Evaluator, record
-from aquaevo.run import load_elite, saved_settings
+from aquaevo.experiment.rundir import load_elite, saved_settings
+from aquaevo.measure.analysis import joint_limits
+from aquaevo.measure.convergence import refined
 from aquaevo.task.world import build_world
-from aquaevo.validate_creature import refined
 
 
 def limit_use(genome: np.ndarray, settings) -> tuple[float, list[float]]:

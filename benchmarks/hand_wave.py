@@ -14,9 +14,9 @@ import json
 
 import numpy as np
 
-from aquaevo.analysis import analyze, motionless_fitness
 from aquaevo.creature import creature_named
 from aquaevo.evaluate import Evaluator
+from aquaevo.measure.analysis import analyze, motionless_fitness
 from aquaevo.task.world import EpisodeSettings
 
 

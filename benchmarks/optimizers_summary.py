@@ -1,7 +1,8 @@
 """The table and figure of docs/optimizers.md, from the runs of benchmarks/optimizers.sh
 (DIR/<name>-seed<S>/): best fitness so far against evaluations (episodes simulated), the
 evaluations each optimizer needs to reach the GA's median final fitness and each seed's GA final
-fitness, final fitness, the elites' fitness at dt/2 and dt/4 (issue 7's criterion) and wall time.
+fitness, final fitness, the elites' fitness at dt/2 and dt/4 (the convergence criterion) and wall
+time.
 Usage: python benchmarks/optimizers_summary.py runs/optimizers [--figure PATH] [--json PATH]"""
 
 from __future__ import annotations
@@ -14,8 +15,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-from aquaevo.run import load_elite, optimizer_label, read_history, saved_settings  # noqa: E402
-from aquaevo.validate_creature import timestep_convergence  # noqa: E402
+from aquaevo.experiment.rundir import load_elite, read_history, saved_settings  # noqa: E402
+from aquaevo.experiment.settings import optimizer_label
+from aquaevo.measure.convergence import timestep_convergence  # noqa: E402
 
 
 def best_so_far(history: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -6,8 +6,8 @@ run's default held-out seed; computed and saved when missing), its ``analysis.js
 convergence check on the task's own light, written by ``aquaevo sweep``), and its steering,
 measured on the episodes of the first ``--steering-lights`` held-out lights (default all), and
 for every light the closest its eyes came to it seen from above (in the horizontal plane)
-(``aquaevo.phototaxis.steering`` and ``sensor_drive``). Prints markdown; writes the figure and a
-JSON of every number printed; with ``--finer`` also the held-out test at dt/2 and dt/4.
+(``aquaevo.measure.phototaxis.steering`` and ``sensor_drive``). Prints markdown; writes the
+figure and a JSON of every number printed; with ``--finer`` also the held-out test at dt/2 and dt/4.
 Usage: python benchmarks/phototaxis_summary.py runs/phototaxis [--compare RUN ...]
        [--figure docs/figures/phototaxis.png] [--json docs/figures/phototaxis.json]
 """
@@ -26,7 +26,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from aquaevo.evaluate import record  # noqa: E402
-from aquaevo.phototaxis import (  # noqa: E402
+from aquaevo.experiment.rundir import load_elite, saved_settings  # noqa: E402
+from aquaevo.measure.convergence import refined  # noqa: E402
+from aquaevo.measure.phototaxis import (
     REACHED_M,
     level_reach_limit,
     light_angles,
@@ -36,9 +38,7 @@ from aquaevo.phototaxis import (  # noqa: E402
     steering,
     success_by,
 )
-from aquaevo.run import load_elite, saved_settings  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
-from aquaevo.validate_creature import refined  # noqa: E402
 
 EYE_INPUTS = {"sin a (left eye)": 0, "sin a (right eye)": 4, "sin b (left eye)": 2,
               "sin b (right eye)": 6}  # after the 7 inputs of each actuator (docs/creature.md)

@@ -9,7 +9,7 @@ error after 1 s at the default 1/480 s. Usage: python benchmarks/stability.py
 
 from __future__ import annotations
 
-from aquaevo.sim import PhysicsSettings
+from aquaevo.physics import PhysicsSettings
 from aquaevo.water import WaterConfig
 from aquaevo.water.stability import PlateCase, largest_stable_timestep, position_error
 

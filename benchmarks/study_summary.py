@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from aquaevo.evaluate import record  # noqa: E402
-from aquaevo.report import actuator_series  # noqa: E402
-from aquaevo.run import load_elite, read_history, saved_settings  # noqa: E402
+from aquaevo.experiment.rundir import load_elite, read_history, saved_settings  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
+from aquaevo.tools.report import actuator_series  # noqa: E402
 
 
 def targets(a: dict) -> dict:

@@ -27,7 +27,7 @@ for seed in ${SEEDS:-0 1 2 3 4}; do
 done
 for run in "$out"/*-seed*/; do
   [[ -f "$run/analysis.json" && "$run/analysis.json" -nt "$run/elite.npz" &&
-     "$run/analysis.json" -nt src/aquaevo/swimming.py ]] ||
+     "$run/analysis.json" -nt src/aquaevo/measure/swimming.py ]] ||
     "$bin" analyze "$run" --json > "$run/analysis.json"
 done
 "$py" benchmarks/swimmers_summary.py "$out"

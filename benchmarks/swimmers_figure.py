@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 
-from aquaevo.run import load_elite, saved_settings  # noqa: E402
+from aquaevo.experiment.rundir import load_elite, saved_settings  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
 
 STEPS = (120, 240, 360, 480)  # control steps shown (2, 4, 6, 8 s)

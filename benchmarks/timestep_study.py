@@ -15,12 +15,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from aquaevo.bench import initial_genome
 from aquaevo.creature import FlatfishDesign
 from aquaevo.evaluate import Evaluator
-from aquaevo.sim import PhysicsSettings
+from aquaevo.optim.factory import initial_genome
+from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings
-from aquaevo.validate_creature import joint_speed_excess
+from aquaevo.tools.gait import joint_speed_excess
 
 
 def main() -> None:

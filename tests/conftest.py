@@ -84,6 +84,6 @@ def history_columns(run_dir) -> np.ndarray:
     """A run's history.csv without elapsed_s (the columns a rerun or resume must reproduce)."""
     from pathlib import Path
 
-    from aquaevo.run import read_history
+    from aquaevo.experiment.rundir import read_history
 
     return np.delete(read_history(Path(run_dir)), 5, axis=1)

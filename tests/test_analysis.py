@@ -7,9 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from aquaevo.analysis import output_amplitude, travelling_wave
 from aquaevo.evaluate import record
-from aquaevo.run import load_elite, saved_settings
+from aquaevo.experiment.rundir import load_elite, saved_settings
+from aquaevo.measure.analysis import output_amplitude
+from aquaevo.measure.signals import travelling_wave
 
 from conftest import small_run_config
 

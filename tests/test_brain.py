@@ -10,7 +10,7 @@ from aquaevo.brain import BrainConfig, control_step_reference
 from aquaevo.brain.reference import servo_commands_reference, state_slices
 from aquaevo.task import EpisodeSettings, build_world
 from aquaevo.task.world import build_spec
-from aquaevo.validate_creature import random_genomes
+from aquaevo.tools.gait import random_genomes
 
 SETTINGS = EpisodeSettings()
 

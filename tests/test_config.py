@@ -118,8 +118,8 @@ def test_add_water_to_spec_writes_exact_values():
 def test_a_run_config_written_before_a_key_existed_reads_with_the_old_behaviour(tmp_path):
     """A run directory's config.toml holds every key of its time: one without brain.limit_brake
     was made by the literal servo and must replay with it; a user's config gets the default."""
-    from aquaevo.run import LEGACY_VALUES, saved_settings
-    from aquaevo.settings import Settings, load_settings, settings_to_dict
+    from aquaevo.experiment.rundir import LEGACY_VALUES, saved_settings
+    from aquaevo.experiment.settings import Settings, load_settings, settings_to_dict
 
     doc = settings_to_dict(Settings())
     del doc["brain"]["limit_brake"]

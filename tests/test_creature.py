@@ -10,7 +10,7 @@ from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import FlatfishDesign
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
 from aquaevo.task.world import build_spec
-from aquaevo.validate_creature import SPEED_TOL, joint_speed_excess, random_genomes
+from aquaevo.tools.gait import SPEED_TOL, joint_speed_excess, random_genomes
 
 SETTINGS = EpisodeSettings()
 

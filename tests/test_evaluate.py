@@ -9,13 +9,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from aquaevo.bench import KEYS, paper_episodes
 from aquaevo.creature import FlatfishDesign
 from aquaevo.evaluate import Evaluator, evaluate, evaluate_serial, record
-from aquaevo.sim import PhysicsSettings
+from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
 from aquaevo.task.world import build_spec
-from aquaevo.validate_creature import random_genomes
+from aquaevo.tools.bench import KEYS, paper_episodes
+from aquaevo.tools.gait import random_genomes
 
 SHORT = EpisodeSettings(task=TaskSettings(steps=120))
 

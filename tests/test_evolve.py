@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 
 from aquaevo.creature import FlatfishDesign
-from aquaevo.run import CHECKPOINT, HEADER, PREVIOUS, read_history
-from aquaevo.sim import PhysicsSettings
+from aquaevo.experiment.checkpoint import CHECKPOINT, PREVIOUS
+from aquaevo.experiment.rundir import HEADER, read_history
+from aquaevo.measure.convergence import convergence_warning, timestep_convergence
+from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings
-from aquaevo.validate_creature import convergence_warning, random_genomes, timestep_convergence
+from aquaevo.tools.gait import random_genomes
 
 from conftest import SMALL_RUN, history_columns
 

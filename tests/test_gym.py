@@ -13,9 +13,9 @@ import pytest
 gymnasium = pytest.importorskip("gymnasium")
 
 import aquaevo  # noqa: E402,F401  (registers the ids)
-from aquaevo.envs import IDS  # noqa: E402
 from aquaevo.evaluate import Evaluator, record  # noqa: E402
-from aquaevo.run import experiment_sampler  # noqa: E402
+from aquaevo.gym.envs import IDS  # noqa: E402
+from aquaevo.optim.factory import initial_sampler  # noqa: E402
 
 CREATURES = {"flatfish": "aquaevo/Flatfish-v0", "eel": "aquaevo/Eel-v0", "fish": "aquaevo/Fish-v0"}
 
@@ -24,13 +24,13 @@ def genome_of(creature: str, seed: int = 3):
     env = gymnasium.make(CREATURES[creature]).unwrapped
     episode = env.task.episode
     layout = episode.layout
-    g = experiment_sampler(layout.n_act, 0.5)(np.random.default_rng(seed), 1, layout.size)[0]
+    g = initial_sampler(layout.n_act, 0.5)(np.random.default_rng(seed), 1, layout.size)[0]
     return g, episode
 
 
 def test_import_aquaevo_does_not_need_gymnasium_and_module_ids_register_themselves():
     blocked = ("import sys; sys.modules['gymnasium'] = None; import aquaevo; "
-               "assert 'aquaevo.envs' not in sys.modules; print('ok')")
+               "assert not any(m.startswith('aquaevo.gym') for m in sys.modules); print('ok')")
     out = subprocess.run([sys.executable, "-c", blocked], capture_output=True, text=True)
     assert out.returncode == 0 and "ok" in out.stdout, out.stderr
     alone = ("import gymnasium; env = gymnasium.make('aquaevo:aquaevo/Fish-v0'); "
@@ -185,7 +185,7 @@ def test_bad_env_kwargs_get_one_clear_error(kwargs, message):
 
 
 def test_render_modes_other_than_rgb_array_are_refused():
-    from aquaevo.envs import AquaevoEnv
+    from aquaevo.gym.envs import AquaevoEnv
 
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
         AquaevoEnv(render_mode="human")

@@ -8,7 +8,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 600
-VENDORED = ("src/aquaevo/replay/vendor/",)
+VENDORED = ("src/aquaevo/tools/replay/vendor/",)
 
 
 def test_no_hand_written_source_file_is_over_600_lines():

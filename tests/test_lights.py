@@ -1,4 +1,4 @@
-"""The light per simulation (issue 11, item 1): a mocap body whose position each simulation holds,
+"""The light per simulation (multi-light tasks): a mocap body whose position each simulation holds,
 so that one batch evaluates a population on several lights, bit-identically to worlds built with
 each light, and the default (one fixed light) unchanged."""
 
@@ -11,7 +11,7 @@ import pytest
 from aquaevo.creature import EelDesign
 from aquaevo.evaluate import Evaluator, evaluate_serial, light_mocap, record
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
-from aquaevo.validate_creature import random_genomes
+from aquaevo.tools.gait import random_genomes
 
 LIGHTS = np.array([[5.5, 5.0, 0.0], [-2.0, 6.0, 1.5], [0.5, 4.0, -3.0]])
 
@@ -89,9 +89,9 @@ def test_phototaxis_command_json(tmp_path):
     import subprocess
     import sys
 
-    from aquaevo.analysis import analyze
-    from aquaevo.phototaxis import light_distances
-    from aquaevo.run import load_elite, saved_settings
+    from aquaevo.experiment.rundir import load_elite, saved_settings
+    from aquaevo.measure.analysis import analyze
+    from aquaevo.measure.phototaxis import light_distances
 
     from conftest import small_run_config
 
@@ -127,7 +127,7 @@ def test_phototaxis_command_json(tmp_path):
 
 
 def _small(**task):
-    from aquaevo.settings import Settings, replace_settings
+    from aquaevo.experiment.settings import Settings, replace_settings
 
     return replace_settings(Settings(), ga={"population": 8, "elite": 2, "parents": 2,
                                            "random": 2},
@@ -135,7 +135,7 @@ def _small(**task):
 
 
 def test_multi_light_fitness_is_the_mean_over_lights_of_eq4_over_the_motionless():
-    from aquaevo.analysis import motionless_fitness
+    from aquaevo.measure.analysis import motionless_fitness
     from aquaevo.task.lights import motionless_genome
 
     settings = EpisodeSettings(task=TaskSettings(steps=90))
@@ -159,11 +159,12 @@ def test_multi_light_fitness_is_the_mean_over_lights_of_eq4_over_the_motionless(
 
 
 def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
-    from aquaevo.run import evolve, load_checkpoint
+    from aquaevo.experiment.checkpoint import load_checkpoint
+    from aquaevo.experiment.run import evolve
 
     settings = _small(n_lights=3, resample_lights=True)
     evolve(settings, tmp_path / "whole", threads=2, progress=False)
-    from aquaevo.settings import replace_settings
+    from aquaevo.experiment.settings import replace_settings
 
     evolve(replace_settings(settings, run={"generations": 2}), tmp_path / "part", threads=1,
            progress=False)
@@ -191,7 +192,12 @@ def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
     d = np.linalg.norm(first - np.array(settings.task.start), axis=1)
     assert np.all((d >= 2.0) & (d <= 4.0))
     # the GA's stream is untouched: the same first population with one light or many
-    from aquaevo.run import make_ga
+    from aquaevo.optim.factory import make_optimizer
+
+    def make_ga(s):
+        layout = s.episode.layout
+        return make_optimizer("ga", s.ga, size=layout.size, phases=layout.n_act, seed=s.run.seed,
+                              generations=s.run.generations)
 
     np.testing.assert_array_equal(make_ga(settings).ask(), make_ga(_small()).ask())
     # fixed lights stay the same
@@ -214,7 +220,7 @@ def test_a_resampled_multi_light_run_resumes_identically(tmp_path):
 def test_bad_light_settings_name_the_key(task, message, tmp_path):
     import tomli_w
 
-    from aquaevo.settings import load_settings
+    from aquaevo.experiment.settings import load_settings
 
     path = tmp_path / "c.toml"
     path.write_text(tomli_w.dumps({"task": task}))
@@ -223,7 +229,7 @@ def test_bad_light_settings_name_the_key(task, message, tmp_path):
 
 
 def test_phototaxis_draws_from_the_runs_distribution():
-    from aquaevo.phototaxis import phototaxis
+    from aquaevo.measure.phototaxis import phototaxis
 
     settings = EpisodeSettings(task=TaskSettings(steps=30, light_distance_m=(1.5, 1.6)))
     genome = random_genomes(settings, 1)[0]
@@ -233,13 +239,13 @@ def test_phototaxis_draws_from_the_runs_distribution():
 
 
 def test_the_shipped_phototaxis_recipe_keeps_the_issues_task():
-    """examples/phototaxis.toml: a built-in creature on many lights from issue 11's default
+    """examples/phototaxis.toml: a built-in creature on many lights from the task's default
     distribution ([2, 4] m, +-30 deg, any azimuth) with the 900-step episode; its brain and
     optimizer are its own. A generation of its population on two of its lights runs finite."""
     from pathlib import Path
 
     from aquaevo.creature import BUILT_IN
-    from aquaevo.settings import Settings, load_settings
+    from aquaevo.experiment.settings import Settings, load_settings
     from aquaevo.task.lights import TrainingLights
 
     path = Path(__file__).resolve().parents[1] / "examples" / "phototaxis.toml"
@@ -265,8 +271,8 @@ def test_every_optimizer_trains_on_resampled_lights(tmp_path, optimizer):
     """Each optimizer on 2 lights drawn anew every generation: a finite history of multi-light
     fitness (the mean of eq. (4) over the motionless; a random genome scores near 1), each
     generation's evaluations P (+1 motionless) x 2, and the same history again."""
-    from aquaevo.run import evolve
-    from aquaevo.settings import replace_settings
+    from aquaevo.experiment.run import evolve
+    from aquaevo.experiment.settings import replace_settings
 
     section = {"sep-cmaes": "cmaes"}.get(optimizer["kind"], optimizer["kind"])
     extra = {} if section == "ga" else {section: {"population": 6}}

@@ -13,10 +13,10 @@ import pytest
 
 from aquaevo.creature import MjcfCreature
 from aquaevo.evaluate import record
-from aquaevo.replay import replay_data
-from aquaevo.run import load_elite, saved_settings
-from aquaevo.settings import load_settings
+from aquaevo.experiment.rundir import load_elite, saved_settings
+from aquaevo.experiment.settings import load_settings
 from aquaevo.task import EpisodeSettings, build_world
+from aquaevo.tools.replay import replay_data
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "creature.xml"
 SMALL = ["--generations", "2", "--population", "12", "--steps", "60", "--quiet"]

@@ -202,7 +202,7 @@ def test_the_shipped_recipe_sets_only_the_optimizer_and_the_generations():
     import tomllib
     from pathlib import Path
 
-    from aquaevo.settings import Settings, load_settings
+    from aquaevo.experiment.settings import Settings, load_settings
 
     path = Path(__file__).resolve().parents[1] / "examples" / "optimizer.toml"
     doc = tomllib.loads(path.read_text())

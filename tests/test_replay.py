@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from aquaevo.evaluate import record
-from aquaevo.report import actuator_series, plot_actuators, plot_snapshots, snapshot_steps
-from aquaevo.run import load_elite, saved_settings
+from aquaevo.experiment.rundir import load_elite, saved_settings
+from aquaevo.measure.convergence import timestep_convergence
 from aquaevo.task.world import build_world
-from aquaevo.validate_creature import timestep_convergence
+from aquaevo.tools.report import actuator_series, plot_actuators, plot_snapshots, snapshot_steps
 
 from browser import Browser, chromium_path
 from conftest import small_run_config

@@ -3,7 +3,7 @@
 import mujoco
 import pytest
 
-from aquaevo.sim import PhysicsSettings
+from aquaevo.physics import PhysicsSettings
 from aquaevo.water.stability import PlateCase, is_stable, largest_stable_timestep
 
 

@@ -9,9 +9,9 @@ import pytest
 
 from aquaevo.brain.config import BrainConfig
 from aquaevo.evaluate import record
-from aquaevo.phototaxis import light_angles, sensor_drive, steering, success_by
+from aquaevo.measure.phototaxis import light_angles, sensor_drive, steering, success_by
 from aquaevo.task import EpisodeSettings, build_world
-from aquaevo.validate_creature import random_genomes
+from aquaevo.tools.gait import random_genomes
 
 START = np.array([0.0, 5.0, 0.0])
 

@@ -19,11 +19,13 @@ from aquaevo.creature import (
 from aquaevo.creature.base import rest_geometry, servo_mode_rate, servo_stability
 from aquaevo.creature.mjcf import geom_volume
 from aquaevo.evaluate import Evaluator, evaluate_serial, record
-from aquaevo.run import evolve, saved_settings
-from aquaevo.settings import Settings, _coerce, load_settings, replace_settings
-from aquaevo.sim import PhysicsSettings
+from aquaevo.experiment.run import evolve
+from aquaevo.experiment.rundir import saved_settings
+from aquaevo.experiment.settings import Settings, _coerce, load_settings, replace_settings
+from aquaevo.measure.convergence import refined
+from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
-from aquaevo.validate_creature import random_genomes, refined
+from aquaevo.tools.gait import random_genomes
 
 BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign()]
 IDS = [c.kind for c in BUILT_IN]

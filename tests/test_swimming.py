@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from aquaevo.analysis import analyze
 from aquaevo.creature import EelDesign, FishDesign, FlatfishDesign
 from aquaevo.evaluate import Recording, record
-from aquaevo.swimming import steady_window, swimming_measures
+from aquaevo.measure.analysis import analyze
+from aquaevo.measure.swimming import steady_window, swimming_measures
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
-from aquaevo.validate_creature import random_genomes
+from aquaevo.tools.gait import random_genomes
 
 DT = 1 / 60
 

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from aquaevo.validate import run_checks, summary
+from aquaevo.tools.validate import run_checks, summary
 from aquaevo.water import WaterConfig
 from aquaevo.water.checks import all_checks, cube_edge_on_terminal, plate_decay
 

@@ -11,9 +11,7 @@ import os
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 
-from aquaevo._native import load_plugins, plugin_library_path  # noqa: E402
-
-__version__ = "0.1.0"
+from aquaevo._native import __version__, load_plugins, plugin_library_path  # noqa: E402
 
 load_plugins()
 
@@ -21,14 +19,14 @@ __all__ = ["__version__", "load_plugins", "plugin_library_path"]
 
 
 def _register_gymnasium() -> None:
-    """The Gymnasium ids (aquaevo/Flatfish-v0, ...; aquaevo.envs), when gymnasium is installed
+    """The Gymnasium ids (aquaevo/Flatfish-v0, ...; aquaevo.gym), when gymnasium is installed
     (``import aquaevo`` does not need it)."""
     import importlib.util
 
     if importlib.util.find_spec("gymnasium") is None:
         return
     try:
-        from aquaevo.envs import register
+        from aquaevo.gym import register
     except ImportError:  # a broken gymnasium must not break aquaevo
         return
     register()

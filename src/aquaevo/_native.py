@@ -1,4 +1,7 @@
-"""Finding and registering aquaevo's compiled MuJoCo plugins."""
+"""The build: aquaevo's version, its compiled MuJoCo plugins (found and registered) and the
+fingerprint of the code that computes.
+
+The bottom of the package: it imports nothing of aquaevo, and everything may import it."""
 
 from __future__ import annotations
 
@@ -9,6 +12,8 @@ import mujoco
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
+
+__version__ = "0.1.0"
 
 PLUGINS = ("water", "brain")  # aquaevo.water, aquaevo.brain
 
@@ -39,8 +44,6 @@ def build_fingerprint() -> str:
     plugins' libraries and of the package's Python files, with the mujoco and aquaevo versions
     (a Ray actor of another build is refused)."""
     import hashlib
-
-    from aquaevo import __version__
 
     h = hashlib.sha256()
     for path in (plugin_library_path(name) for name in PLUGINS):

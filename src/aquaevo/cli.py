@@ -8,8 +8,8 @@ import sys
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from aquaevo.run import RunError
-    from aquaevo.validate import format_table, run_checks, summary
+    from aquaevo.experiment.errors import RunError
+    from aquaevo.tools.validate import format_table, run_checks, summary
 
     try:
         checks = run_checks(runs=tuple(args.run or ()))
@@ -25,7 +25,7 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from aquaevo.bench import format_bench, run_bench
+    from aquaevo.tools.bench import format_bench, run_bench
 
     result = run_bench(threads=args.threads, repeats=args.repeats)
     print(json.dumps(result, indent=2) if args.json else format_bench(result))
@@ -36,9 +36,12 @@ def _evolve(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
+    from aquaevo.evaluate.backend import Backend
+    from aquaevo.experiment.errors import ClusterLost, RunError
+    from aquaevo.experiment.run import evolve
+    from aquaevo.experiment.rundir import saved_settings
+    from aquaevo.experiment.settings import Settings, load_settings, replace_settings
     from aquaevo.optim.base import SECTION
-    from aquaevo.run import Backend, ClusterLost, RunError, evolve, saved_settings
-    from aquaevo.settings import Settings, load_settings, replace_settings
 
     flags = {"run": {}, "task": {}, "optimizer": {}}
     if args.seed is not None:
@@ -145,8 +148,9 @@ def _exit_now(command: str, err: Exception) -> None:
 def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from aquaevo.run import Backend, ClusterLost, RunError
-    from aquaevo.sweep import parse_seeds, sweep
+    from aquaevo.evaluate.backend import Backend
+    from aquaevo.experiment.errors import ClusterLost, RunError
+    from aquaevo.experiment.sweep import parse_seeds, sweep
 
     def report(line: str) -> None:
         if not args.quiet or "FAILED" in line:
@@ -185,9 +189,10 @@ def _replay(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.evaluate import record
-    from aquaevo.replay import replay_data, write_replay_html, write_video
-    from aquaevo.run import RunError, load_elite, load_genome, saved_settings
+    from aquaevo.experiment.errors import RunError
+    from aquaevo.experiment.rundir import load_elite, load_genome, saved_settings
     from aquaevo.task.world import build_world
+    from aquaevo.tools.replay import replay_data, write_replay_html, write_video
 
     run_dir = Path(args.dir)
     try:
@@ -229,7 +234,8 @@ class _Refused(Exception):
 
 def _run_elite(command: str, run_dir):
     """(the run's settings, elite genome, its info) of a run directory, or _Refused."""
-    from aquaevo.run import RunError, load_elite, saved_settings
+    from aquaevo.experiment.errors import RunError
+    from aquaevo.experiment.rundir import load_elite, saved_settings
 
     try:
         settings = saved_settings(run_dir)
@@ -244,9 +250,9 @@ def _report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aquaevo.evaluate import record
-    from aquaevo.replay import replay_data, write_replay_html
-    from aquaevo.report import write_report
     from aquaevo.task.world import build_world
+    from aquaevo.tools.replay import replay_data, write_replay_html
+    from aquaevo.tools.report import write_report
 
     run_dir = Path(args.dir)
     run, genome, info = _run_elite("report", run_dir)
@@ -255,7 +261,7 @@ def _report(args: argparse.Namespace) -> int:
     if not (run_dir / "replay.html").exists():
         write_replay_html(run_dir / "replay.html", replay_data(
             rec, world, title=f"{run_dir.name}: elite of generation {info.get('generation')}"))
-    from aquaevo.run import optimizer_label
+    from aquaevo.experiment.settings import optimizer_label
 
     path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed,
                         optimizer=optimizer_label(run))
@@ -267,7 +273,7 @@ def _analyze(args: argparse.Namespace) -> int:
     from dataclasses import replace
     from pathlib import Path
 
-    from aquaevo.analysis import analyze, format_analysis
+    from aquaevo.measure.analysis import analyze, format_analysis
 
     run, genome, _ = _run_elite("analyze", Path(args.dir))
     settings = run.episode
@@ -281,7 +287,7 @@ def _analyze(args: argparse.Namespace) -> int:
 def _phototaxis(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from aquaevo.phototaxis import format_phototaxis, phototaxis
+    from aquaevo.measure.phototaxis import format_phototaxis, phototaxis
 
     run, genome, _ = _run_elite("phototaxis", Path(args.dir))
     settings = run.episode
@@ -316,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="aquaevo",
         description="Artificial creatures that learn to swim in a virtual underwater environment.",
     )
-    from aquaevo import __version__
+    from aquaevo._native import __version__
 
     parser.add_argument("--version", action="version", version=f"aquaevo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -4,6 +4,8 @@ Each kind is one module and one frozen dataclass (its ``[creature]`` keys); ever
 what the world, the brain, the evaluation, the replay, the report and the analysis read (see
 ``aquaevo.creature.base``). ``creature_from_dict`` builds one from a TOML table, refusing a key
 of another kind by name.
+
+A part: imports nothing else of aquaevo (the water, the brain and the task know it, not it them).
 """
 
 from __future__ import annotations

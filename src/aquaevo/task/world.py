@@ -17,7 +17,7 @@ import numpy as np
 from aquaevo.brain.config import PLUGIN_NAME as BRAIN_PLUGIN
 from aquaevo.brain.config import BrainConfig, GenomeLayout
 from aquaevo.creature import Creature, FlatfishDesign
-from aquaevo.sim import PhysicsSettings
+from aquaevo.physics import PhysicsSettings
 from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
 
@@ -145,7 +145,7 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                external: bool = False) -> mujoco.MjSpec:
     """The world as an ``MjSpec``; ``brain=False`` leaves the controls to the caller,
     ``water=False`` leaves the creature in vacuum (for benchmarks); ``external``: the network's
-    outputs come from userdata (a Gymnasium agent's actions; aquaevo.envs), the rest of the brain
+    outputs come from userdata (a Gymnasium agent's actions; aquaevo.gym), the rest of the brain
     as it is."""
     spec = settings.creature.base_spec()
     spec.modelname = f"aquaevo_{settings.creature.kind}"

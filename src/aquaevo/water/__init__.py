@@ -3,6 +3,11 @@
 - :class:`WaterConfig`: the plugin's settings (its config keys), validated.
 - :func:`add_water`, :func:`add_water_to_xml`: put the water into an ``MjSpec`` or an MJCF string.
 - :func:`reference_wrenches`: the NumPy twin of the plugin's equations.
+- ``checks`` (closed-form answers of ``aquaevo validate``), ``stability`` (the timestep limits of
+  thin plates).
+
+A part, usable on its own in any MJCF: imports only the physics settings and the build
+(``aquaevo.physics``, ``aquaevo._native``), never the creatures, the task or evolution.
 """
 
 from aquaevo.water.config import PLUGIN_NAME, WaterConfig

@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ET
 
 import mujoco
 
+from aquaevo._native import load_plugins
 from aquaevo.water.config import PLUGIN_NAME, WaterConfig
 
 
@@ -13,8 +14,7 @@ def add_water(
     spec: mujoco.MjSpec, config: WaterConfig | None = None, *, name: str = "water"
 ) -> mujoco.MjsPlugin:
     """Add an ``aquaevo.water`` instance named ``name`` to ``spec`` (in place) and return it."""
-    import aquaevo  # noqa: F401  (registers the plugin before the spec is compiled)
-
+    load_plugins()  # the plugin is registered before the spec is compiled (idempotent)
     config = config or WaterConfig()
     spec.activate_plugin(PLUGIN_NAME)
     plugin = spec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
@@ -24,8 +24,7 @@ def add_water(
 
 def add_water_to_xml(xml: str, config: WaterConfig | None = None, *, name: str = "water") -> str:
     """Return the MJCF ``xml`` with an ``aquaevo.water`` instance added to its ``<extension>``."""
-    import aquaevo  # noqa: F401
-
+    load_plugins()
     config = config or WaterConfig()
     try:
         root = ET.fromstring(xml)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from aquaevo.sim import integrator_enum
+from aquaevo.physics import integrator_enum
 from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
 

@@ -16,7 +16,7 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
     if creature:
         from aquaevo.creature import EelDesign, FishDesign
         from aquaevo.task.world import EpisodeSettings
-        from aquaevo.validate_creature import creature_checks, random_genomes
+        from aquaevo.tools.gait import creature_checks, random_genomes
 
         settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
         checks += creature_checks(random_genomes(settings), settings)
@@ -26,8 +26,8 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
     for run_dir in runs:
         from pathlib import Path
 
-        from aquaevo.run import load_elite, saved_settings
-        from aquaevo.validate_creature import creature_checks
+        from aquaevo.experiment.rundir import load_elite, saved_settings
+        from aquaevo.tools.gait import creature_checks
 
         settings = saved_settings(Path(run_dir)).episode
         genome, _ = load_elite(Path(run_dir), settings.layout.size)

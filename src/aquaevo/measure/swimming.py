@@ -35,9 +35,9 @@ import math
 import mujoco
 import numpy as np
 
-from aquaevo.analysis import dominant_frequency, travelling_wave
 from aquaevo.creature.base import rest_geometry
 from aquaevo.evaluate import Recording
+from aquaevo.measure.signals import dominant_frequency, travelling_wave
 
 STEADY_START_S = 2.0  # s: the start-up transient left out
 BEAT_BAND = (0.5, 5.0)  # Hz: searched for the tail beat (fewer than ~6 beats a window is none)

@@ -20,9 +20,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from aquaevo.evaluate import Recording  # noqa: E402
-from aquaevo.run import CONFIG, HISTORY, read_history  # noqa: E402
+from aquaevo.experiment.rundir import CONFIG, HISTORY, read_history  # noqa: E402
+from aquaevo.measure.convergence import timestep_convergence  # noqa: E402
 from aquaevo.task.world import World  # noqa: E402
-from aquaevo.validate_creature import timestep_convergence  # noqa: E402
 
 ACTUATOR_STEPS = 100  # fig. 8 shows steps 0-100
 SNAPSHOT_EVERY = 150  # fig. 7: every 150 steps
@@ -127,7 +127,7 @@ def plot_held_out_lights(doc: dict, start, path: Path) -> plt.Figure:
 
 def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
     """Fig. 7: the episode from the fixed ``overview`` camera every 150 steps; returns the steps."""
-    from aquaevo.replay.video import render_frames
+    from aquaevo.tools.replay.video import render_frames
 
     steps = snapshot_steps(world.settings.task.steps)
     frames = dict(render_frames(world, genome, camera="overview", steps=steps, width=480,
@@ -159,7 +159,7 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
                                 figures / "trajectory.png")):
         plt.close(fig)
     plot_snapshots(world, genome, figures / "snapshots.png")
-    from aquaevo.phototaxis import phototaxis
+    from aquaevo.measure.phototaxis import phototaxis
 
     held_out = phototaxis(genome, world.settings, run_seed=run_seed)
     plt.close(plot_held_out_lights(held_out, world.settings.task.start,

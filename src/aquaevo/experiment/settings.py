@@ -20,9 +20,10 @@ from aquaevo.brain.config import BrainConfig
 from aquaevo.creature import Creature, FlatfishDesign, creature_from_dict, creature_to_dict
 from aquaevo.optim.base import OptimizerSettings
 from aquaevo.optim.cmaes import CMAESSettings, check_size
+from aquaevo.optim.factory import optimizer_label as label
 from aquaevo.optim.ga import GASettings
 from aquaevo.optim.ng import NevergradSettings
-from aquaevo.sim import PhysicsSettings
+from aquaevo.physics import PhysicsSettings
 from aquaevo.task.world import EpisodeSettings, TaskSettings
 from aquaevo.water.config import WaterConfig
 
@@ -189,6 +190,11 @@ def settings_to_dict(settings: Settings) -> dict:
         out[f.name] = creature_to_dict(section) if f.name == "creature" else {
             k: _plain(v) for k, v in dataclasses.asdict(section).items() if v is not None}
     return out
+
+
+def optimizer_label(settings: Settings) -> str:
+    """The run's optimizer in words, e.g. ``ga``, ``sep-cmaes``, ``nevergrad DE``."""
+    return label(settings.optimizer.kind, settings.nevergrad.optimizer)
 
 
 def replace_settings(settings: Settings, **changes: dict) -> Settings:

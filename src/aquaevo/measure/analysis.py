@@ -11,7 +11,7 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
   the mean sensor distance;
 - ``fitness_half_dt``, ``fitness_quarter_dt``: eq. (4) re-simulated at half and a quarter of the
   physics timestep; ``timestep_converged``: both within 3 % of ``fitness`` (the convergence
-  criterion of ``aquaevo.validate_creature``: a real gait survives a finer timestep);
+  criterion of ``aquaevo.measure.convergence``: a real gait survives a finer timestep);
 - ``largest_angle_over_limit``: the largest |joint angle| over its joint's limit, at any control
   step (1.0: at the stop; more: pushed past it, where the soft limit constraint gives way);
 - ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's; an
@@ -19,21 +19,7 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
   for a sinusoid of amplitude A;
 - ``wave``: the travelling wave of the joint angles (below).
 
-The wave measure. The joint angles theta_i(t) (front joint first), each less its mean, are
-projected on e^(-i 2 pi f t): ``frequency_hz`` is the f in [0.1, 5] Hz (grid of 0.001 Hz) that
-maximises the summed power sum_i |c_i(f)|^2 (a 0.005 Hz grid, refined to 0.0002 Hz around
-its peak); ``amplitude_rad[i]`` = 2 |c_i(f)| / N (the amplitude
-of joint i's component at that frequency, rad); its phase is phi_i = arg c_i(f). The lag between
-neighbouring joints is ``phase_lag_rad[i]`` = wrap(phi_i - phi_i+1) in (-pi, pi]: positive when
-joint i leads joint i + 1, i.e. when the wave runs from head to tail (theta_i = A sin(2 pi f t - i
-lag) gives exactly that lag). A joint *moves* when its amplitude is at least 0.05 rad and at least
-a quarter of the largest joint amplitude (the phase of a joint that barely moves is noise: an
-evolved gait that holds its front joint to 3 degrees while the others swing 40-50 degrees would
-otherwise have its direction decided by that noise). ``direction`` is ``head_to_tail`` when every
-lag between neighbouring joints that move lies in (0.15, pi - 0.15), ``tail_to_head`` when every
-one lies in (-pi + 0.15, -0.15), and ``none`` otherwise (a standing wave, an anti-phase flap,
-fewer than two moving neighbours, or mixed signs). A lag involving a joint that does not move is
-reported as null.
+The wave measure: ``aquaevo.measure.signals``.
 """
 
 from __future__ import annotations
@@ -44,60 +30,10 @@ import mujoco
 import numpy as np
 
 from aquaevo.evaluate import record
+from aquaevo.measure.convergence import timestep_convergence
+from aquaevo.measure.signals import travelling_wave
+from aquaevo.measure.swimming import swimming_measures
 from aquaevo.task.world import EpisodeSettings, build_world
-from aquaevo.validate_creature import timestep_convergence
-
-MIN_AMPLITUDE = 0.05  # rad: a joint moving less is "not moving" for the wave's direction
-MIN_RELATIVE_AMPLITUDE = 0.25  # nor is one moving less than this fraction of the largest
-LAG_MARGIN = 0.15  # rad: lags within this of 0 or pi give no direction
-FREQ_RANGE = (0.1, 5.0)  # Hz, searched on a 0.005 Hz grid, then refined to 0.0002 Hz
-
-
-def dominant_frequency(signals: np.ndarray, dt: float, band: tuple[float, float] = FREQ_RANGE
-                       ) -> tuple[float, np.ndarray]:
-    """The f in ``band`` (Hz) maximising the summed power of signals (T, n) sampled every ``dt``
-    s, each less its mean (a 0.005 Hz grid, refined to 0.0002 Hz around its peak), and each
-    signal's complex coefficient sum_t x(t) e^(-i 2 pi f t) there."""
-    x = np.asarray(signals, dtype=float)
-    x = x - x.mean(axis=0)
-    t = np.arange(len(x)) * dt
-
-    def peak(grid):
-        coef = np.exp(-2j * np.pi * grid[:, None] * t[None, :]) @ x  # (F, n)
-        k = int(np.argmax(np.sum(np.abs(coef) ** 2, axis=1)))
-        return grid[k], coef[k]
-
-    f0, _ = peak(np.arange(band[0], band[1] + 1e-9, 0.005))
-    lo, hi = max(band[0], f0 - 0.005), min(band[1], f0 + 0.005)
-    frequency, c = peak(np.arange(lo, hi + 1e-12, 0.0002))
-    return float(frequency), c
-
-
-def travelling_wave(angles: np.ndarray, dt: float, band: tuple[float, float] = FREQ_RANGE
-                    ) -> dict:
-    """The wave measure of joint angles (T, n_joints) sampled every ``dt`` s, its frequency
-    searched over ``band`` (Hz); see the module."""
-    x = np.asarray(angles, dtype=float)
-    frequency, c = dominant_frequency(x, dt, band)
-    amplitude = 2 * np.abs(c) / len(x)
-    phase = np.angle(c)
-    moving = (amplitude >= MIN_AMPLITUDE) & (amplitude >= MIN_RELATIVE_AMPLITUDE * amplitude.max())
-    lags: list[float | None] = []
-    for i in range(len(c) - 1):
-        if moving[i] and moving[i + 1]:
-            lag = (phase[i] - phase[i + 1] + np.pi) % (2 * np.pi) - np.pi
-            lags.append(float(np.pi if lag == -np.pi else lag))
-        else:
-            lags.append(None)
-    known = [lag for lag in lags if lag is not None]
-    if known and all(LAG_MARGIN < lag < np.pi - LAG_MARGIN for lag in known):
-        direction = "head_to_tail"
-    elif known and all(-np.pi + LAG_MARGIN < lag < -LAG_MARGIN for lag in known):
-        direction = "tail_to_head"
-    else:
-        direction = "none"
-    return {"direction": direction, "phase_lag_rad": lags, "frequency_hz": float(frequency),
-            "amplitude_rad": [float(a) for a in amplitude]}
 
 
 def output_amplitude(command: np.ndarray) -> np.ndarray:
@@ -144,8 +80,6 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)
     activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
-    from aquaevo.swimming import swimming_measures
-
     swimming = swimming_measures(rec, world.model, light, settings.creature.root,
                                  settings.physics.control_dt)
     return {

@@ -1,23 +1,23 @@
-"""checkpoint.npz: everything a run needs to continue exactly (format in aquaevo/run.py's
-docstring and docs/optimizers.md), written atomically, read back with one clear error."""
+"""checkpoint.npz: everything a run needs to continue exactly (format in
+aquaevo/experiment/rundir.py's docstring and docs/optimizers.md), written atomically, read back
+with one clear error; the newest intact one of a run directory."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from aquaevo.experiment.errors import RunError
+
 CHECKPOINT, PREVIOUS = "checkpoint.npz", "checkpoint.prev.npz"
 COLUMNS = 7  # of history.csv: generation,best,mean,worst,diverged,elapsed_s,evaluations
 FORMAT = 2  # of checkpoint.npz
-
-
-class RunError(Exception):
-    """A problem with a run directory or its files, for the user (no traceback)."""
 
 
 def library_versions() -> dict:
@@ -135,3 +135,31 @@ class OldCheckpoint(RunError):
 
 
 PICKLED = {"cmaes": "cma", "sep-cmaes": "cma", "nevergrad": "nevergrad"}  # kind -> library
+
+
+def newest_checkpoint(run_dir: Path, log: Callable[[str], None], kind: str) -> Checkpoint | None:
+    """The newest intact checkpoint, or None for a run that never finished a generation."""
+    errors = []
+    for name in (CHECKPOINT, PREVIOUS):
+        path = run_dir / name
+        if not path.exists():
+            continue
+        try:
+            ck = load_checkpoint(path)
+        except RunError as err:
+            if isinstance(err, OldCheckpoint):
+                raise
+            errors.append(str(err))
+            log(f"warning: {err}")
+            continue
+        if ck.kind != kind:
+            raise RunError(f"{path} holds the state of optimizer {ck.kind!r}, but the run's "
+                           f"config says {kind!r}")
+        if name == PREVIOUS:
+            log(f"resuming from {PREVIOUS} (generation {ck.done}): {CHECKPOINT} was "
+                f"{'corrupted' if errors else 'missing'}")
+        return ck
+    if errors:
+        raise RunError("; ".join(errors) + f". Nothing can be resumed; the generations already "
+                       f"done are in {run_dir / 'history.csv'}")
+    return None

@@ -18,8 +18,8 @@ import numpy as np
 from mujoco import rollout
 
 from aquaevo.evaluate import Evaluator
+from aquaevo.optim.factory import initial_sampler as experiment_sampler
 from aquaevo.optim.ga import GASettings
-from aquaevo.run import experiment_sampler
 from aquaevo.task.world import EpisodeSettings, build_spec, build_world
 
 # the keys of `aquaevo bench --json` (a contract)
@@ -114,7 +114,7 @@ def gymnasium_vector_rates(threads: int, num_envs: int = 64, steps: int = 150,
         import gymnasium
     except ImportError:
         return {"ours": None, "sync": None}
-    import aquaevo.envs  # noqa: F401  (the ids)
+    import aquaevo.gym.envs  # noqa: F401  (the ids)
 
     out = {}
     for name, kwargs in (("ours", {"threads": threads}),

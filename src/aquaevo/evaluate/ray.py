@@ -202,8 +202,10 @@ class _Worker:
 
     def simulate(self, genomes: np.ndarray, lights: np.ndarray | None):
         if self.evaluator is None:
-            import aquaevo  # noqa: F401  (registers the plugins in this process)
-            from aquaevo.evaluate import Evaluator
+            from aquaevo._native import load_plugins
+            from aquaevo.evaluate.local import Evaluator
+
+            load_plugins()  # in this worker process (idempotent)
 
             self.evaluator = Evaluator(self.episode, threads=self.threads)
         return self.evaluator._simulate(genomes, lights)
@@ -257,7 +259,7 @@ class RayPool:
                 raise RayError(f"a Ray actor runs another build of aquaevo ({fp}) than this "
                                f"process ({mine}); install the same aquaevo and mujoco on "
                                f"every node")
-        from aquaevo.evaluate import Evaluator
+        from aquaevo.evaluate.local import Evaluator
 
         genome = canary(episode)
         here = Evaluator(episode, threads=1)._simulate(genome)[0]

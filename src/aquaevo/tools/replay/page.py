@@ -62,7 +62,7 @@ def replay_data(recording: Recording, world: World, *, title: str = "") -> dict:
 
 def write_replay_html(path: str | Path, data: dict) -> Path:
     """Write the page: the vendored three.js bundle and the data inlined into one HTML file."""
-    pkg = resources.files("aquaevo.replay")
+    pkg = resources.files("aquaevo.tools.replay")
     template = (pkg / "template.html").read_text()
     three = (pkg / "vendor" / "three.bundle.min.js").read_text()
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")

@@ -1,4 +1,4 @@
-"""Evaluating genomes: whole populations simulated natively, and single recorded episodes.
+"""Evaluating genomes: whole populations simulated natively on this machine (``mujoco.batch``).
 
 ``Evaluator.evaluate`` loads each genome into its simulation's ``userdata`` and steps the whole
 population in MuJoCo's native thread pool (``mujoco.batch``): no Python runs per physics step. The
@@ -21,14 +21,13 @@ import numpy as np
 from mujoco import batch as mj_batch
 
 from aquaevo.brain.reference import state_slices
-from aquaevo.creature.base import rest_geometry
 from aquaevo.task.world import LIGHT_BODY, EpisodeSettings, World, build_world
 
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                  mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
-def _warned(data: mujoco.MjData) -> bool:
+def warned(data: mujoco.MjData) -> bool:
     """MuJoCo flagged a bad qpos, qvel or qacc in this simulation."""
     return any(data.warning[int(w)].number for w in _BAD_WARNINGS)
 
@@ -60,7 +59,7 @@ class Evaluator:
     def __init__(self, settings: EpisodeSettings | None = None, *, threads: int | None = None,
                  world: World | None = None, pool=None) -> None:
         """``pool``: where the simulations run instead of this process's batch (e.g.
-        ``aquaevo.distributed.RayPool``: ``pool.simulate(genomes, lights)`` returns what
+        ``aquaevo.evaluate.ray.RayPool``: ``pool.simulate(genomes, lights)`` returns what
         ``_simulate`` does, bit for bit); reuse and counting stay here."""
         self.pool = pool
         self.world = world or build_world(settings)
@@ -112,11 +111,11 @@ class Evaluator:
         state = batch.bind("plugin_state")[:, self.world.brain_state]
         fitness = state[:, self._slices["fitness"]].copy()
         flagged = state[:, self._slices["diverged"]] != 0
-        warned = np.zeros(n, bool)
+        flagged_bad = np.zeros(n, bool)
         for w in _BAD_WARNINGS:
-            warned |= np.asarray(batch.warning)[:, int(w), 1] > 0
+            flagged_bad |= np.asarray(batch.warning)[:, int(w), 1] > 0
         qpos = batch.bind("qpos")
-        diverged = failed | flagged | warned | ~np.isfinite(fitness) | \
+        diverged = failed | flagged | flagged_bad | ~np.isfinite(fitness) | \
             ~np.all(np.isfinite(qpos), axis=1)
         return np.where(diverged, np.inf, fitness), diverged
 
@@ -224,113 +223,6 @@ def evaluate_serial(genome: np.ndarray, world: World) -> float:
     mujoco.mj_forward(model, data)
     s = state_slices(world.settings.creature.n_actuators)
     state = data.plugin_state[world.brain_state]
-    if state[s["diverged"]] or _warned(data):
+    if state[s["diverged"]] or warned(data):
         return float("inf")
     return float(state[s["fitness"]])
-
-
-@dataclass(frozen=True)
-class Recording:
-    """One episode at every control step t = 0..steps (arrays have steps + 1 rows)."""
-
-    time: np.ndarray  # (T,) s
-    body_pos: np.ndarray  # (T, nbody, 3) m, world frame, the creature's bodies head to tail
-    body_quat: np.ndarray  # (T, nbody, 4) orientation (w, x, y, z)
-    sensor_pos: np.ndarray  # (T, nsensor, 3) m
-    joint_angle: np.ndarray  # (T, nact) rad
-    joint_speed: np.ndarray  # (T, nact) rad/s
-    target: np.ndarray  # (T, nact) rad/s, the oscillators' targets set at that control step
-    R: np.ndarray  # (T, nact) rad/s, oscillator amplitudes (network outputs)
-    Omega: np.ndarray  # (T, nact) rad/s, oscillator frequencies (network outputs)
-    command: np.ndarray  # (T, nact) rad/s, what the servos receive then (target after the guard)
-    fitness: float  # eq. (4), +inf if diverged
-    diverged: bool
-    body_names: tuple[str, ...]
-    com: np.ndarray  # (T, 3) m, the creature's centre of mass
-    tip: np.ndarray  # (T, 3) m, its tail tip (the ``tip`` site, else its rear-most point)
-    positive_work: np.ndarray  # (T,) J, sum over physics steps so far of max(0, servo power) dt
-    mass: float  # kg, the creature's
-    water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
-    outputs: np.ndarray | None = None  # (T, 2 nact): the network's raw outputs at each control
-    # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
-    inputs: np.ndarray | None = None  # (T, n_in): the network's inputs at each control step (as
-    # scaled by brain.normalize), in docs/creature.md's order
-
-    def light_distance(self, light) -> np.ndarray:
-        """(T,) m: the mean distance of the sensors to ``light``, at every control step (what
-        ``aquaevo analyze`` calls the distance to the light)."""
-        return np.linalg.norm(self.sensor_pos - np.asarray(light, dtype=float), axis=2).mean(axis=1)
-
-
-def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
-           world: World | None = None, water_forces: bool = False, light=None) -> Recording:
-    """Re-simulate one genome with the same model and steps as evaluation, reading the state at
-    every control step (extra mj_forward calls leave the episode unchanged: the brain commits its
-    state only when a step is taken). ``water_forces`` adds each body's water force (from the
-    NumPy twin of the plugin, equal to it to 1e-12)."""
-    world = world or build_world(settings)
-    s = world.settings
-    model, data = world.model, mujoco.MjData(world.model)
-    data.userdata[:] = check_genomes(np.asarray(genome)[None], world.layout.size)[0]
-    if light is not None:  # this episode's light (the world's task.light otherwise)
-        data.mocap_pos[light_mocap(model)] = np.asarray(light, dtype=np.float64)
-    names = tuple(s.creature.body_names)
-    bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names]
-    n = s.creature.n_actuators
-    joints = [model.actuator_trnid[i, 0] for i in range(n)]
-    qadr = [model.jnt_qposadr[j] for j in joints]
-    dadr = [model.jnt_dofadr[j] for j in joints]
-    sl = state_slices(n)
-    T = s.task.steps + 1
-    out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
-                           "joint_speed", "target", "R", "Omega", "command", "com", "tip",
-                           "positive_work", "outputs", "inputs")}
-    forces = []
-    root = bodies[0]
-    if s.creature.tip_site is not None:
-        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s.creature.tip_site)
-
-        def tip():
-            return data.site_xpos[site].copy()
-    else:
-        rest = rest_geometry(model, root)
-
-        def tip():
-            b = rest["rear_body"]
-            return data.xpos[b] + data.xmat[b].reshape(3, 3) @ rest["rear_point"]
-    work = 0.0
-    for t in range(T):
-        mujoco.mj_forward(model, data)
-        out["com"].append(data.subtree_com[root].copy())
-        out["tip"].append(tip())
-        out["positive_work"].append(work)
-        st = data.plugin_state[world.brain_state]
-        out["time"].append(data.time)
-        out["body_pos"].append(data.xpos[bodies].copy())
-        out["body_quat"].append(data.xquat[bodies].copy())
-        out["sensor_pos"].append(data.site_xpos[list(world.sensor_sites)].copy())
-        out["joint_angle"].append(data.qpos[qadr].copy())
-        out["joint_speed"].append(data.qvel[dadr].copy())
-        out["target"].append(st[sl["target"]].copy())
-        out["R"].append(st[sl["R"]].copy())
-        out["Omega"].append(st[sl["Omega"]].copy())
-        out["outputs"].append(st[sl["out"]].copy())
-        out["inputs"].append(st[sl["inputs"]].copy())
-        out["command"].append(data.ctrl[:n].copy())
-        if water_forces:
-            from aquaevo.water.reference import reference_wrenches
-
-            forces.append(reference_wrenches(model, data, s.water)[bodies, :3])
-        if t < T - 1:
-            for k in range(s.physics.substeps):
-                if k:
-                    mujoco.mj_forward(model, data)  # the power at this physics step's start
-                power = data.actuator_force[:n] * data.actuator_velocity[:n]
-                work += float(np.maximum(power, 0.0).sum()) * model.opt.timestep
-                mujoco.mj_step(model, data)
-    st = data.plugin_state[world.brain_state]
-    diverged = bool(st[sl["diverged"]]) or _warned(data)
-    return Recording(**{k: np.array(v) for k, v in out.items()},
-                     fitness=float("inf") if diverged else float(st[sl["fitness"]]),
-                     diverged=diverged, body_names=names, mass=float(model.body_subtreemass[root]),
-                     water_force=np.array(forces) if water_forces else None)

@@ -53,7 +53,7 @@ PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's lig
 
 def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
     """The episode of a creature from a TOML-shaped dict; one clear error for a bad setting."""
-    from aquaevo.settings import settings_from_dict
+    from aquaevo.experiment.settings import settings_from_dict
 
     if not isinstance(settings or {}, dict):
         raise ValueError(f"settings must be a dict of sections, got {settings!r}")
@@ -359,8 +359,8 @@ def register() -> None:
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(
-            id=env_id, entry_point="aquaevo.envs:AquaevoEnv",
-            vector_entry_point="aquaevo.envs:AquaevoVectorEnv",
+            id=env_id, entry_point="aquaevo.gym.envs:AquaevoEnv",
+            vector_entry_point="aquaevo.gym.envs:AquaevoVectorEnv",
             max_episode_steps=None,
             kwargs={"creature": creature, **({"phototaxis": True} if env_id == PHOTOTAXIS
                                              else {})})

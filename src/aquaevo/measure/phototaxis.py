@@ -1,4 +1,4 @@
-"""``aquaevo phototaxis``: the elite tested on lights it never saw (issue 11, item 3).
+"""``aquaevo phototaxis``: the elite tested on lights it never saw (the held-out test).
 
 The held-out lights are drawn from the run's light distribution (``task.light_distance_m``,
 default [2, 4] m from the start; any azimuth about the vertical axis, behind the creature

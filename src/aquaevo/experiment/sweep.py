@@ -21,18 +21,18 @@ import statistics
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from aquaevo.run import (
-    CHECKPOINT,
+from aquaevo._native import load_plugins
+from aquaevo.experiment.checkpoint import CHECKPOINT
+from aquaevo.experiment.errors import ClusterLost, RunError
+from aquaevo.experiment.run import evolve
+from aquaevo.experiment.rundir import (
     CONFIG,
     HISTORY,
-    ClusterLost,
-    RunError,
-    evolve,
     read_history,
     saved_settings,
     settings_difference,
 )
-from aquaevo.settings import Settings, load_settings, replace_settings
+from aquaevo.experiment.settings import Settings, load_settings, replace_settings
 
 ANALYSIS = "analysis.json"
 
@@ -109,8 +109,8 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
     analysis = run_dir / ANALYSIS
     elite = run_dir / "elite.npz"
     if not analysis.exists() or analysis.stat().st_mtime < elite.stat().st_mtime:
-        from aquaevo.analysis import analyze
-        from aquaevo.run import load_elite
+        from aquaevo.experiment.rundir import load_elite
+        from aquaevo.measure.analysis import analyze
 
         settings = saved_settings(run_dir)
         genome, _ = load_elite(run_dir, settings.episode.layout.size)
@@ -133,7 +133,7 @@ def _extend(run_dir: Path, generations: int) -> None:
 
 
 def _run_job_remote(job: Job, out: str, threads: int) -> tuple[str, str | None]:
-    import aquaevo  # noqa: F401  (registers the plugins in the Ray worker)
+    load_plugins()  # in the Ray worker (idempotent)
 
     try:
         return job.name, run_job(job, Path(out), threads)
@@ -161,7 +161,7 @@ def sweep(configs: list[str], seeds: list[int], out: Path, *, threads: int | Non
 
 
 def _sweep_on_ray(jobs, out, threads, backend, report) -> list[str]:
-    from aquaevo.distributed import RayError, start_ray, wait_all
+    from aquaevo.evaluate.ray import RayError, start_ray, wait_all
 
     try:
         ray, where, stop = start_ray(backend.address)

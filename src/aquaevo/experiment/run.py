@@ -1,0 +1,213 @@
+"""A run of the experiment in a run directory (``aquaevo evolve``): the generation loop,
+crash-safe and resumable. The files it writes: ``aquaevo.experiment.rundir``.
+
+After a SIGKILL at any moment the run resumes from the newest intact checkpoint: the history is
+rewritten from it and the lost generation recomputed, identically (evaluation is deterministic).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from aquaevo.creature.base import servo_stability
+from aquaevo.evaluate.backend import Backend, make_evaluator
+from aquaevo.evaluate.ray import RayError, RayLost
+from aquaevo.experiment.checkpoint import (
+    Checkpoint,
+    checkpoint_every,
+    newest_checkpoint,
+    save_checkpoint,
+)
+from aquaevo.experiment.errors import ClusterLost, RunError
+from aquaevo.experiment.progress import Progress
+from aquaevo.experiment.rundir import (
+    COLUMNS,
+    HISTORY,
+    LOG,
+    RunLog,
+    csv_line,
+    history_row,
+    prepare_new,
+    saved_settings,
+    settings_difference,
+    write_elite,
+    write_history,
+)
+from aquaevo.experiment.settings import Settings, optimizer_label
+from aquaevo.measure.convergence import convergence_warning, timestep_convergence
+from aquaevo.optim.factory import make_optimizer
+from aquaevo.task.lights import TrainingLights
+from aquaevo.task.world import build_world
+
+
+def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | None = None,
+           resume: bool = False, force: bool = False, progress: bool = True,
+           warn=None, backend: Backend | None = None) -> dict:
+    """Run (or resume) the experiment in ``run_dir``; returns a summary. With ``resume``,
+    ``settings`` may be None (the run's own) or must equal the run's. ``backend`` (default
+    local) and ``threads`` (on Ray: per actor, default 1) change no result. The creature's warnings
+    (``creature_warnings``) go to run.log and, before the first generation, to ``warn``."""
+    run_dir = Path(run_dir)
+    if resume:
+        saved = saved_settings(run_dir)
+        if settings is not None and settings != saved:
+            diff = settings_difference(saved, settings)
+            raise RunError(f"{run_dir} was run with other settings; refusing to resume with "
+                           f"these: " + "; ".join(diff))
+        settings = saved
+    else:
+        settings = prepare_new(run_dir, settings or Settings(), force=force)
+    log = RunLog(run_dir / LOG)
+    for line in creature_warnings(settings):
+        log(line)
+        if warn is not None:
+            warn(line)
+    layout = settings.episode.layout
+    opt = make_optimizer(settings.optimizer.kind, getattr(settings, settings.optimizer.section),
+                         size=layout.size, phases=layout.n_act, seed=settings.run.seed,
+                         generations=settings.run.generations)
+    lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
+              else None)
+    try:
+        evaluator, release = make_evaluator(settings.episode, threads, backend)
+    except RayLost as err:
+        raise ClusterLost(str(err)) from None
+    except RayError as err:
+        raise RunError(str(err)) from None
+    try:
+        summary = _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads,
+                               progress)
+    except ClusterLost:
+        raise  # the cluster is gone: releasing it could hang
+    except BaseException:
+        release()
+        raise
+    release()
+    return summary
+
+
+def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads, progress):
+    generations = settings.run.generations
+    kind, label = settings.optimizer.kind, optimizer_label(settings)
+    history = np.zeros((0, COLUMNS))
+    elapsed, evaluations = 0.0, 0
+    if resume:
+        ck = newest_checkpoint(run_dir, log, kind)
+        if ck is not None:
+            try:
+                opt.load_state_dict(ck.state)
+            except Exception as err:  # a pickle of other code, or a garbled state
+                raise RunError(f"cannot restore the optimizer's state from the checkpoint of "
+                               f"{run_dir} ({type(err).__name__}: {err})") from None
+            history, elapsed, evaluations = ck.history, ck.elapsed, ck.evaluations
+            if lights is not None and ck.lights is not None:
+                lights.load_state_dict(ck.lights)
+            if ck.cache is not None:
+                evaluator.load_cache_state(ck.cache)
+        if len(history) >= generations:
+            return {"finished": True, "already": True, "generations": len(history),
+                    "best": opt.best_fitness, "evaluations": evaluations,
+                    "run_dir": str(run_dir)}
+        log(f"resume at generation {len(history)} of {generations}")
+    else:
+        log(f"start: {generations} generations, optimizer {label}, population "
+            f"{settings.population or 'the library default'}, seed {settings.run.seed}")
+    write_history(run_dir, history)  # drops rows past the checkpoint
+    where = ("local" if evaluator.pool is None else
+             f"ray: {len(evaluator.pool.actors)} actors on {evaluator.pool.where}")
+    log(f"backend {where}; threads {evaluator.threads}; genome of {evaluator.genome_size} "
+        f"genes; {evaluator.nstep} physics steps an episode")
+    bar = Progress(generations, len(history), progress, label)
+    state_bytes = 0
+    eval_time = total_time = 0.0
+    try:
+        with open(run_dir / HISTORY, "a") as hist:
+            for g in range(len(history), generations):
+                t0 = time.perf_counter()
+                population = opt.ask()
+                t1 = time.perf_counter()
+                try:
+                    if lights is None:
+                        result = evaluator.evaluate(population)
+                    else:
+                        result = evaluator.evaluate_multi(
+                            population, lights.for_generation(),
+                            reuse=not settings.task.resample_lights)
+                except Exception as err:
+                    if evaluator.pool is None:
+                        raise
+                    if not isinstance(err, RayError):
+                        raise
+                    log(f"generation {g}: {err}")
+                    message = (f"{err}; the {len(history)} generations done are kept: continue "
+                               f"with aquaevo evolve --resume {run_dir} (locally, or on Ray)")
+                    if isinstance(err, RayLost):
+                        raise ClusterLost(message) from None
+                    raise RunError(message) from None
+                t2 = time.perf_counter()
+                before = opt.best_fitness
+                opt.tell(result.fitness)
+                evaluations += result.episodes
+                row = history_row(g, result.fitness, elapsed + (t2 - t0), evaluations)
+                hist.write(csv_line(row))
+                hist.flush()
+                if opt.best_fitness < before:
+                    write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
+                history = np.vstack([history, row])
+                elapsed = row[5]
+                if (g + 1) % checkpoint_every(state_bytes) == 0 or g + 1 == generations:
+                    state = opt.state_dict()
+                    state_bytes = sum(v.nbytes for v in state.values()
+                                      if isinstance(v, np.ndarray))
+                    save_checkpoint(run_dir, Checkpoint(
+                        kind, state, history, elapsed,
+                        None if lights is None else lights.state_dict(),
+                        evaluator.cache_state()))
+                t3 = time.perf_counter()
+                eval_time += t2 - t1
+                total_time += t3 - t0
+                if result.diverged.any():
+                    log(f"generation {g}: {int(result.diverged.sum())} diverged (scored inf)")
+                bar.update(row, opt.best_fitness)
+    except KeyboardInterrupt:
+        bar.close()
+        log(f"interrupted after generation {len(history) - 1}")
+        raise
+    bar.close()
+    overhead = 1 - eval_time / total_time if total_time else 0.0
+    log(f"finished: best {opt.best_fitness!r} (generation {opt.best_generation}); bookkeeping and "
+        f"I/O {100 * overhead:.2f} % of generation time")
+    convergence, warning = None, ("warning: every individual diverged (scored inf): there is no "
+                                  "elite to check for timestep convergence")
+    if opt.best_genome is not None:
+        convergence = timestep_convergence(opt.best_genome, settings.episode, threads=threads)
+        log(f"elite at dt/2: {convergence['fitness_half_dt']!r}, at dt/4: "
+            f"{convergence['fitness_quarter_dt']!r} (changes "
+            f"{convergence['change_half_dt']:.4%}, {convergence['change_quarter_dt']:.4%}): "
+            + ("converged" if convergence["passed"] else "NOT converged"))
+        warning = convergence_warning(convergence)
+    if warning:
+        log(warning)
+    return {"finished": True, "already": False, "generations": len(history),
+            "evaluations": evaluations, "best": opt.best_fitness,
+            "best_generation": opt.best_generation,
+            "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
+            "convergence": convergence, "warning": warning}
+
+
+def creature_warnings(settings: Settings) -> list[str]:
+    """``warning:`` lines about the creature: not neutrally buoyant; servos too stiff for the
+    timestep (their fastest coupled mode beyond the explicit integrator's stability)."""
+    out = []
+    line = settings.creature.density_warning(settings.water.density)
+    if line:
+        out.append(line)
+    line = servo_stability(build_world(settings.episode, brain=False).model)
+    if line:
+        out.append(line)
+    return out
+
+

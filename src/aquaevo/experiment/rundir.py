@@ -1,0 +1,190 @@
+"""The files of a run directory: their names, the history, the config, the elite; reading them
+back with one clear error.
+
+The run directory (these names are a contract):
+- ``config.toml``: the fully resolved settings, and the versions that made the run;
+- ``history.csv``: ``generation,best,mean,worst,diverged,elapsed_s,evaluations``, one row per
+  generation, flushed as it goes (best, mean and worst of the generation's finite fitnesses;
+  diverged counted; ``evaluations``: episodes simulated since the start, an integer: a genome
+  whose fitness is reused is not simulated, with K lights a genome is K episodes, and reference
+  episodes (the motionless genome's of multi-light fitness) count);
+- ``elite.npz``: the best genome so far (``genome``, ``fitness``, ``generation``);
+- ``checkpoint.npz``: everything needed to continue, written atomically every generation (write,
+  then rename), with the one before kept as ``checkpoint.prev.npz``. Format 2 (NumPy's .npz):
+  ``meta``, a JSON string: ``{"format": 2, "optimizer": kind, "state": {...}, "elapsed": s,
+  "lights": {...} or absent, "cache_lights": ...}``, where ``state`` is the optimizer's
+  ``state_dict()`` without its arrays; each array ``X`` of that state is the npz entry
+  ``opt.X`` (the GA: ``opt.population``, ``opt.best_genome``; CMA-ES and nevergrad:
+  ``opt.pickle``, the library's object pickled, protocol 5, readable by the pinned version);
+  ``history`` (G, 7), the rows of history.csv; ``cache.genomes``, ``cache.fitness``: the last
+  generation's genomes and fitness (a resumed run reuses, and counts, what an undisturbed one
+  would). One file, so the optimizer's state and the history can never disagree. Format 1 (runs
+  before the ``evaluations`` column) cannot be resumed: its evaluations are unknown;
+- ``run.log``: what happened, when.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import shutil
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import tomli_w
+
+from aquaevo._native import __version__
+from aquaevo.creature.mjcf import MESH_FOLDER
+from aquaevo.experiment.checkpoint import CHECKPOINT, PREVIOUS, library_versions
+from aquaevo.experiment.errors import RunError
+from aquaevo.experiment.settings import Settings, load_settings, settings_to_dict
+
+CONFIG, HISTORY, ELITE, LOG = "config.toml", "history.csv", "elite.npz", "run.log"
+CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FOLDER)
+RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
+HEADER = "generation,best,mean,worst,diverged,elapsed_s,evaluations"
+COLUMNS = len(HEADER.split(","))
+
+
+def versions() -> dict:
+    return {"aquaevo": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            **{k: v for k, v in library_versions().items() if v},
+            "python": platform.python_version(), "platform": platform.platform()}
+
+
+def _atomic_write(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+    os.replace(tmp, path)
+
+
+def _format(x: float) -> str:
+    return repr(float(x)) if math.isfinite(x) else "inf"
+
+
+def history_row(generation: int, fitness: np.ndarray, elapsed: float, evaluations: int
+                ) -> np.ndarray:
+    finite = fitness[np.isfinite(fitness)]
+    if len(finite):
+        best, mean, worst = finite.min(), finite.mean(), finite.max()
+    else:
+        best = mean = worst = math.inf
+    return np.array([generation, best, mean, worst, len(fitness) - len(finite), elapsed,
+                     evaluations])
+
+
+def csv_line(row: np.ndarray) -> str:
+    g, best, mean, worst, diverged, elapsed, evaluations = row
+    return (f"{int(g)},{_format(best)},{_format(mean)},{_format(worst)},{int(diverged)},"
+            f"{elapsed:.3f},{int(evaluations)}\n")
+
+
+class RunLog:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __call__(self, message: str) -> None:
+        with open(self.path, "a") as f:
+            f.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {message}\n")
+
+
+def write_elite(run_dir: Path, genome: np.ndarray, fitness: float, generation: int) -> None:
+    _atomic_write(run_dir / ELITE, lambda f: np.savez(
+        f, genome=genome, fitness=np.float64(fitness), generation=np.int64(generation)))
+
+
+def write_history(run_dir: Path, rows: np.ndarray) -> None:
+    with open(run_dir / HISTORY, "w") as f:
+        f.write(HEADER + "\n")
+        f.writelines(csv_line(r) for r in rows)
+
+
+def read_history(run_dir: Path) -> np.ndarray:
+    """history.csv as a (G, 7) array (a run from before the ``evaluations`` column: NaN there)."""
+    with open(run_dir / HISTORY) as f:
+        columns = len(f.readline().strip().split(","))
+    rows = np.loadtxt(run_dir / HISTORY, delimiter=",", skiprows=1, ndmin=2).reshape(-1, columns)
+    if columns < COLUMNS:
+        rows = np.hstack([rows, np.full((len(rows), COLUMNS - columns), np.nan)])
+    return rows
+
+
+# keys added after runs were already made, with the value that reproduces those runs: a run's
+# config.toml holds every key of its time, so a key it lacks takes the behaviour before the key
+LEGACY_VALUES = {("brain", "limit_brake"): 0.0}
+
+
+def saved_settings(run_dir: Path) -> Settings:
+    if not (run_dir / CONFIG).exists():
+        raise RunError(f"{run_dir} holds no run ({CONFIG} is missing)")
+    try:
+        return load_settings(run_dir / CONFIG, legacy=LEGACY_VALUES)
+    except ValueError as err:
+        raise RunError(f"{run_dir / CONFIG} is not a valid run config: {err}") from None
+
+
+def settings_difference(a: Settings, b: Settings) -> list[str]:
+    da, db = settings_to_dict(a), settings_to_dict(b)
+    out = []
+    for section in da:
+        for key in sorted(set(da[section]) | set(db[section])):
+            if da[section].get(key) != db[section].get(key):
+                out.append(f"{section}.{key}: run has {da[section].get(key)!r}, "
+                           f"asked {db[section].get(key)!r}")
+    return out
+
+
+def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
+    """Create (or, with ``force``, empty) the run directory and write its config; the
+    settings of the run (an MJCF creature: its copy in the run directory)."""
+    if run_dir.exists() and not run_dir.is_dir():
+        raise RunError(f"--out {run_dir} exists and is not a directory")
+    existing = [n for n in RUN_FILES if (run_dir / n).exists()]
+    if existing and not force:
+        raise RunError(f"{run_dir} already holds a run ({', '.join(existing)}); resume it with "
+                       f"--resume {run_dir}, or start over with --force")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in (*RUN_FILES, CHECKPOINT + ".tmp", ELITE + ".tmp", CREATURE_FILE):
+        (run_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(run_dir / MESH_FOLDER, ignore_errors=True)
+    doc = settings_to_dict(settings)
+    if settings.creature.kind == "mjcf":  # the run keeps its own copy, relative to itself
+        settings.creature.copy_into(run_dir)
+        doc["creature"]["path"] = CREATURE_FILE
+    doc["versions"] = versions()
+    (run_dir / CONFIG).write_text(
+        "# aquaevo run: fully resolved settings (edit nothing: --resume checks them)\n"
+        + tomli_w.dumps(doc))
+    return saved_settings(run_dir)
+
+
+def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:
+    """A genome from an ``elite.npz`` (or any .npz with ``genome``) or a .npy file, checked."""
+    try:
+        if path.suffix == ".npy":
+            genome, info = np.load(path, allow_pickle=False), {}
+        else:
+            with np.load(path, allow_pickle=False) as z:
+                genome = z["genome"]
+                info = {k: z[k].item() for k in ("fitness", "generation") if k in z}
+    except FileNotFoundError:
+        raise RunError(f"no genome file {path}") from None
+    except Exception as err:
+        raise RunError(f"cannot read a genome from {path} ({type(err).__name__}: {err})") from None
+    genome = np.asarray(genome, dtype=np.float64)
+    if genome.shape != (size,):
+        raise RunError(f"{path} holds a genome of shape {genome.shape}; this run's genomes have "
+                       f"{size} genes")
+    if not np.all(np.isfinite(genome)):
+        raise RunError(f"{path} holds a genome with NaN or infinite genes")
+    return genome, info
+
+
+def load_elite(run_dir: Path, size: int) -> tuple[np.ndarray, dict]:
+    if not (run_dir / ELITE).exists():
+        raise RunError(f"{run_dir} has no {ELITE} yet (no generation has finished)")
+    return load_genome(run_dir / ELITE, size)
