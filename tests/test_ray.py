@@ -226,6 +226,76 @@ def test_joining_a_cluster_and_refusing_an_actor_of_another_build(reference, tmp
         subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True, timeout=120)
 
 
+@pytest.fixture
+def token_cluster(tmp_path):
+    """A cluster started as a user starts one, `ray start --head`, with Ray's default
+    authentication: a token in ~/.ray/auth_token (there after any local Ray, or `ray
+    get-auth-token --generate`) turns it on. HOME is the test's own; yields (address, env of a
+    driver on this machine, the token)."""
+    ray_bin = Path(sys.executable).with_name("ray")
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {**ENV, "HOME": str(home), "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH"):
+        env.pop(k, None)
+    subprocess.run([ray_bin, "get-auth-token", "--generate"], env=env, check=True,
+                   capture_output=True, timeout=60)
+    token = (home / ".ray" / "auth_token").read_text().strip()
+    port = _free_port()
+    head = subprocess.run([ray_bin, "start", "--head", f"--port={port}", "--num-cpus=2",
+                           "--include-dashboard=false", "--disable-usage-stats"], env=env,
+                          check=True, capture_output=True, text=True, timeout=120)
+    assert "Token authentication is enabled" in head.stdout + head.stderr  # Ray's default here
+    try:
+        yield f"127.0.0.1:{port}", env, token
+    finally:
+        subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True, timeout=120)
+
+
+def test_joining_a_cluster_with_token_authentication_by_its_address_alone(reference,
+                                                                          token_cluster,
+                                                                          tmp_path):
+    """The token where Ray looks for it (~/.ray/auth_token, or RAY_AUTH_TOKEN) and the address:
+    the run is done by the cluster's actors, with the local history bit for bit."""
+    cfg, local = reference
+    address, env, token = token_cluster
+    for name, driver in (("file", env),
+                         ("variable", {**env, "HOME": str(tmp_path), "RAY_AUTH_TOKEN": token})):
+        run = tmp_path / name
+        aquaevo("evolve", "--config", cfg, "--out", run, "--backend", "ray", "--ray-address",
+                address, "--quiet", env=driver)
+        assert f"actors on the Ray cluster at {address}" in (run / "run.log").read_text()
+        assert np.array_equal(columns(run), columns(local))
+
+
+@pytest.mark.parametrize("case, line", [
+    ("wrong", "refused this machine's authentication token (from RAY_AUTH_TOKEN)"),
+    ("none", "wants an authentication token, and this machine has none"),
+    ("disabled", "wants an authentication token, but RAY_AUTH_MODE=disabled here"),
+])
+def test_a_cluster_that_wants_another_token_is_refused_in_one_line(token_cluster, tmp_path,
+                                                                   case, line):
+    address, env, _ = token_cluster
+    driver = {"wrong": {**env, "RAY_AUTH_TOKEN": "0" * 32},
+              "none": {**env, "HOME": str(tmp_path)},
+              "disabled": {**env, "RAY_AUTH_MODE": "disabled"}}[case]
+    t = time.time()
+    out = aquaevo("evolve", "--config", config(tmp_path), "--out", tmp_path / "r", "--backend",
+                  "ray", "--ray-address", address, check=False, env=driver)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.strip().splitlines() == [out.stderr.strip()], out.stderr  # one line only
+    assert out.stderr.startswith("aquaevo evolve: error: ") and line in out.stderr, out.stderr
+    assert "ray get-auth-token" in out.stderr and "RAY_AUTH_TOKEN" in out.stderr
+    assert time.time() - t < 30  # within the join's time limit
+    assert not (tmp_path / "r").exists()  # no run directory left behind
+    # a sweep on the cluster says the same, and leaves no output directory either
+    out = aquaevo("sweep", "--config", config(tmp_path), "--seeds", "0", "--out",
+                  tmp_path / "s", "--backend", "ray", "--ray-address", address, check=False,
+                  env=driver)
+    assert out.returncode == 2 and line in out.stderr, out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and not (tmp_path / "s").exists()
+
+
 def test_local_commands_do_not_import_ray(tmp_path):
     code = ("import sys, aquaevo.cli as c; rc = c.main(['evolve', '--config', sys.argv[1], "
             "'--out', sys.argv[2], '--quiet']); assert rc == 0; "

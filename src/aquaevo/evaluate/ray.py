@@ -26,10 +26,14 @@ Ray is imported here only: plain local commands never import it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
+import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -94,10 +98,102 @@ def _in_thread(fn, limit: float):
     return True, value
 
 
+TOKEN_ENV, TOKEN_PATH_ENV, MODE_ENV = "RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH", "RAY_AUTH_MODE"
+PROBE_S = 10.0  # asking a cluster whether it takes this machine's token: at most this long
+TOKEN_HELP = ("run `ray get-auth-token` on the cluster's head node and give its output here as "
+              f"{TOKEN_ENV}, or save it in ~/.ray/auth_token (or in a file named by "
+              f"{TOKEN_PATH_ENV})")
+
+
+def token_source() -> str | None:
+    """Where Ray finds this machine's authentication token, in the order Ray reads them:
+    ``RAY_AUTH_TOKEN``, the file ``RAY_AUTH_TOKEN_PATH`` names, ``~/.ray/auth_token``; None when
+    there is none."""
+    if os.environ.get(TOKEN_ENV, "").strip():
+        return TOKEN_ENV
+    named = os.environ.get(TOKEN_PATH_ENV)
+    if named:
+        return named if Path(named).expanduser().is_file() else None
+    default = Path.home() / ".ray" / "auth_token"
+    return str(default) if default.is_file() else None
+
+
+def _use_token_if_any() -> str | None:
+    """As ``ray start`` does for a head: with ``RAY_AUTH_MODE`` unset and a token where Ray looks
+    for it, this driver presents it (a cluster without authentication ignores it). Returns the
+    token's source."""
+    named = os.environ.get(TOKEN_PATH_ENV)
+    if named and not os.environ.get(TOKEN_ENV, "").strip() and \
+            not Path(named).expanduser().is_file():  # Ray itself would abort the process
+        raise RayError(f"{TOKEN_PATH_ENV}={named} names no file: put the cluster's token there, "
+                       f"or unset {TOKEN_PATH_ENV}")
+    source = token_source()
+    if source is not None and os.environ.get(MODE_ENV) is None:
+        os.environ[MODE_ENV] = "token"
+        if "ray" in sys.modules:  # Ray caches its config: make it read the mode again
+            try:
+                from ray._raylet import Config
+
+                Config.initialize("")
+            except (ImportError, AttributeError):
+                pass
+    return source
+
+
+@contextlib.contextmanager
+def _stderr_captured():
+    """File descriptor 2 into a temporary file for the block (Ray's C++ core logs there, not
+    through Python); yields a function that returns what was written."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lambda: (tmp.seek(0), tmp.read().decode(errors="replace"))[1]
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _refused_token(address: str, source: str | None) -> RayError:
+    """The one line for a cluster that does not take this machine's token (or its lack)."""
+    mode = os.environ.get(MODE_ENV)
+    if mode is not None and mode.lower() == "disabled":
+        return RayError(f"the Ray cluster at {address} wants an authentication token, but "
+                        f"{MODE_ENV}=disabled here: unset {MODE_ENV} and give the cluster's "
+                        f"token ({TOKEN_HELP})")
+    if source is None:
+        return RayError(f"the Ray cluster at {address} wants an authentication token, and this "
+                        f"machine has none: {TOKEN_HELP}")
+    return RayError(f"the Ray cluster at {address} refused this machine's authentication token "
+                    f"(from {source}): it is not the cluster's; {TOKEN_HELP}")
+
+
+def _check_token(address: str, source: str | None) -> None:
+    """Ask the cluster's control store, before joining, whether it takes this machine's token
+    (Ray's own join retries for 20 s and logs a screen of lines). Anything but a refused token
+    is left to the join to report."""
+    try:
+        from ray._raylet import GcsClient
+        from ray.exceptions import AuthenticationError
+    except ImportError:
+        return
+    with _stderr_captured():
+        try:
+            _in_thread(lambda: GcsClient(address=address), PROBE_S)
+        except AuthenticationError:
+            raise _refused_token(address, source) from None
+        except Exception:  # noqa: BLE001  (the join reports it)
+            return
+
+
 def start_ray(address: str | None):
     """Join the cluster at ``address`` (or ``RAY_ADDRESS``), or start one of this process's own
     on 127.0.0.1; returns (the ray module, a description, a function that stops what was started
-    here). An already initialised Ray is used as it is."""
+    here). An already initialised Ray is used as it is. Joining presents this machine's
+    authentication token when it has one (``token_source``); a cluster that wants another, or
+    one where there is none, is refused in one line."""
     address = address or os.environ.get("RAY_ADDRESS") or None
     own = address is None
     saved = {k: os.environ.get(k) for k in ("RAY_USAGE_STATS_ENABLED",
@@ -107,6 +203,9 @@ def start_ray(address: str | None):
         # read by ray at import and by the processes it starts, then put back
         os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
     try:
+        if not own:
+            _reachable(address)
+            source = _use_token_if_any()  # before Ray reads its config at import
         import ray
 
         if ray.is_initialized():
@@ -115,16 +214,22 @@ def start_ray(address: str | None):
             ray.init(address="local", include_dashboard=False, log_to_driver=False,
                      logging_level="ERROR", configure_logging=True)
             return ray, "this process's own Ray (127.0.0.1)", ray.shutdown
-        _reachable(address)
+        if address != "auto":
+            _check_token(address, source)
 
         def join():
             return ray.init(address=address, log_to_driver=False, logging_level="ERROR")
 
-        try:
-            done, _ = _in_thread(join, JOIN_S)
-        except (ConnectionError, ValueError, RuntimeError) as err:
-            raise RayError(f"cannot join the Ray cluster at {address}: "
-                           f"{str(err).strip().splitlines()[0]}") from None
+        with _stderr_captured() as logged:
+            try:
+                done, _ = _in_thread(join, JOIN_S)
+            except ray.exceptions.AuthenticationError:
+                raise _refused_token(address, source) from None
+            except (ConnectionError, ValueError, RuntimeError) as err:
+                if "InvalidAuthToken" in logged():
+                    raise _refused_token(address, source) from None
+                raise RayError(f"cannot join the Ray cluster at {address}: "
+                               f"{str(err).strip().splitlines()[0]}") from None
         if not done:
             raise RayLost(f"no Ray cluster answered at {address} within {JOIN_S:.0f} s (is it a "
                           f"Ray head's GCS port?)")

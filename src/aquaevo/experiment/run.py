@@ -29,6 +29,7 @@ from aquaevo.experiment.rundir import (
     LOG,
     RunLog,
     csv_line,
+    discard_new,
     history_row,
     prepare_new,
     saved_settings,
@@ -59,6 +60,7 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
                            f"these: " + "; ".join(diff))
         settings = saved
     else:
+        created = not run_dir.exists()
         settings = prepare_new(run_dir, settings or Settings(), force=force)
     log = RunLog(run_dir / LOG)
     for line in creature_warnings(settings):
@@ -73,10 +75,10 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
               else None)
     try:
         evaluator, release = make_evaluator(settings.episode, threads, backend)
-    except RayLost as err:
-        raise ClusterLost(str(err)) from None
-    except RayError as err:
-        raise RunError(str(err)) from None
+    except (RayLost, RayError) as err:
+        if not resume:  # nothing was computed: leave no run behind (a retry starts afresh)
+            discard_new(run_dir, created)
+        raise (ClusterLost if isinstance(err, RayLost) else RunError)(str(err)) from None
     try:
         summary = _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads,
                                progress)

@@ -162,6 +162,19 @@ def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
     return saved_settings(run_dir)
 
 
+def discard_new(run_dir: Path, created: bool) -> None:
+    """Undo ``prepare_new`` for a run that could not start: its files go, and the directory too
+    when ``created`` (it did not exist before) and nothing else is in it."""
+    for name in (*RUN_FILES, CREATURE_FILE):
+        (run_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(run_dir / MESH_FOLDER, ignore_errors=True)
+    if created:
+        try:
+            run_dir.rmdir()
+        except OSError:  # not empty: the user's files stay
+            pass
+
+
 def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:
     """A genome from an ``elite.npz`` (or any .npz with ``genome``) or a .npy file, checked."""
     try:

@@ -145,9 +145,9 @@ def sweep(configs: list[str], seeds: list[int], out: Path, *, threads: int | Non
           backend=None, report=print) -> list[str]:
     """Every job; returns the names of the failed runs (and writes the summary)."""
     jobs = plan(configs, seeds)
-    out.mkdir(parents=True, exist_ok=True)
     failed = []
     if backend is None or backend.kind == "local":
+        out.mkdir(parents=True, exist_ok=True)
         for job in jobs:
             try:
                 report(f"{job.name}: {run_job(job, out, threads)}")
@@ -167,6 +167,7 @@ def _sweep_on_ray(jobs, out, threads, backend, report) -> list[str]:
         ray, where, stop = start_ray(backend.address)
     except RayError as err:
         raise RunError(str(err)) from None
+    out.mkdir(parents=True, exist_ok=True)  # (only once the cluster is joined)
     try:
         node_cpus = [int(n["Resources"].get("CPU", 0)) for n in ray.nodes() if n["Alive"]]
         if threads > max(node_cpus, default=0):
