@@ -26,7 +26,7 @@ class build_plugin(build_ext):
 def plugin(name: str) -> Extension:
     return Extension(
         f"aquaevo.{name}._plugin",
-        sources=[f"src/aquaevo/{name}/plugin.c"],
+        sources=sorted(str(c) for c in Path(f"src/aquaevo/{name}").glob("*.c")),
         depends=sorted(str(h) for h in Path(f"src/aquaevo/{name}").glob("*.h")),
         include_dirs=[str(MUJOCO_DIR / "include")],
         # IEEE arithmetic as written (no -ffast-math: results must equal the NumPy twins and be

@@ -22,6 +22,8 @@ configs = st.builds(
     cd_box=st.floats(0, 3),
     cd_mesh=st.floats(0, 3),
     drag=st.sampled_from(["pressure", "projected"]),
+    skin_friction=st.sampled_from([0.0, 0.004, 0.02]),
+    occlusion=st.booleans(),
 )
 
 

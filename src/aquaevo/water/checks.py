@@ -235,6 +235,56 @@ def plate_decay(water: WaterConfig, axis: int, name: str) -> Check:
     return _check(name, expected, float(data.qvel[0]), DECAY_TOL, "rad/s")
 
 
+SKIN_FRICTION = 0.01  # C_f of the friction checks (any value > 0 is a check)
+STATIC_TOL = 1e-9  # a force evaluated at one state against its closed form
+
+
+def _towed_force(spec: mujoco.MjSpec, speed: float) -> float:
+    """The water's force along x (N) on the free body of ``spec`` moving at ``speed`` m/s along
+    x, gravity off."""
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qvel[0] = speed
+    mujoco.mj_forward(model, data)
+    return float(data.qfrc_passive[0])
+
+
+def plate_towed_edgewise(water: WaterConfig) -> Check:
+    """A thin plate L x t x w towed edgewise along L at U: its front face's pressure drag and the
+    skin friction of the four faces along the flow, 1/2 rho U^2 (C_D t w + 2 C_f (L w + L t)); the
+    rear face pulls nothing, and no face feels friction across its normal."""
+    water = replace(water, skin_friction=SKIN_FRICTION)
+    L, t, w, U = 0.3, 0.004, 0.1, 0.7
+    spec = _spec(water)
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[L / 2, t / 2, w / 2], density=1000.0)
+    expected = -0.5 * water.density * U**2 * (water.cd_box * t * w + 2 * SKIN_FRICTION *
+                                              (L * w + L * t))
+    return _check(f"plate_towed_edgewise_skin_friction_{water.drag}", expected,
+                  _towed_force(spec, U), STATIC_TOL, "N")
+
+
+def boxes_towed_face_to_face(water: WaterConfig, occlusion: bool) -> Check:
+    """Two boxes touching face to face (the rear one smaller, hinged to the front one), towed along
+    their common axis: with occlusion the rear box's front face is covered and only the front
+    box's front face pushes; without, both front faces do."""
+    water = replace(water, occlusion=occlusion)
+    U, front, rear = 0.7, (0.1, 0.04, 0.02), (0.08, 0.03, 0.015)
+    spec = _spec(water)
+    head = spec.worldbody.add_body()
+    head.add_freejoint()
+    head.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(front), density=1000.0)
+    tail = head.add_body(pos=[-(front[0] + rear[0]), 0, 0])
+    tail.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], pos=[rear[0], 0, 0])
+    tail.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(rear), density=1000.0)
+    faces = 4 * front[1] * front[2] + (0.0 if occlusion else 4 * rear[1] * rear[2])
+    expected = -_k(water, water.cd_box) * U**2 * faces
+    name = "boxes_towed_face_to_face_" + ("occluded" if occlusion else "open") + f"_{water.drag}"
+    return _check(name, expected, _towed_force(spec, U), STATIC_TOL, "N")
+
+
 def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
     """Every closed-form check, as thunks, for the water's own settings and both drag readings."""
     water = water or WaterConfig()
@@ -253,5 +303,8 @@ def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
             lambda w=w: mesh_box_terminal(w),
             lambda w=w: plate_decay(w, 1, f"plate_spin_about_normal_decay_{w.drag}"),
             lambda w=w: plate_decay(w, 0, f"plate_flap_about_long_axis_decay_{w.drag}"),
+            lambda w=w: plate_towed_edgewise(w),
+            lambda w=w: boxes_towed_face_to_face(w, True),
+            lambda w=w: boxes_towed_face_to_face(w, False),
         ]
     return checks

@@ -29,15 +29,23 @@ class WaterConfig:
     cd_mesh: float = 2.10  # drag coefficient of mesh geoms
     drag: str = "pressure"  # "pressure" (along the face normal) or "projected" (along -u)
     exclude_groups: tuple[int, ...] = ()  # geom groups that feel no water at all
+    # C_f of the skin friction, a tangential stress 1/2 rho C_f |u_t| u_t on every face element
+    # of boxes and meshes (0: none, the paper's water; docs/water.md, "Skin friction")
+    skin_friction: float = 0.0
+    # the parts of faces covered by another box of the same creature at rest feel no water
+    # (false: every face meets the water, the paper's; docs/water.md, "Occlusion")
+    occlusion: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("density", "cd_sphere", "cd_box", "cd_mesh"):
+        for name in ("density", "cd_sphere", "cd_box", "cd_mesh", "skin_friction"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"water.{name} must be a number, got {value!r}")
             if not math.isfinite(value) or value < 0:
                 raise ValueError(f"water.{name} must be a finite number >= 0, got {value!r}")
             object.__setattr__(self, name, float(value))
+        if not isinstance(self.occlusion, bool):
+            raise ValueError(f"water.occlusion must be true or false, got {self.occlusion!r}")
         if self.drag not in DRAG_READINGS:
             valid = ", ".join(map(repr, DRAG_READINGS))
             raise ValueError(f"water.drag must be one of {valid}, got {self.drag!r}")
@@ -61,6 +69,9 @@ class WaterConfig:
             "cd_mesh": repr(self.cd_mesh),
             "drag": self.drag,
             "exclude_groups": " ".join(str(g) for g in self.exclude_groups),
+            # (the paper's water leaves these keys out: its models stay as they were)
+            "skin_friction": repr(self.skin_friction) if self.skin_friction else "",
+            "occlusion": "true" if self.occlusion else "",
         }
 
     def drag_coefficient(self, geom_type: str) -> float:

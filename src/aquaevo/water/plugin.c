@@ -20,48 +20,17 @@
 
 #include <mujoco/mujoco.h>
 
+#include "polygon.h"
 #include "vec3.h"
+#include "water.h"
 
 #define AQ_PLUGIN_NAME "aquaevo.water"
 
-enum { AQ_DRAG_PRESSURE = 0, AQ_DRAG_PROJECTED = 1 };
-
 static const char* const aq_attributes[] = {
-  "density", "cd_sphere", "cd_box", "cd_mesh", "drag", "exclude_groups",
+  "density", "cd_sphere", "cd_box", "cd_mesh", "drag", "exclude_groups", "skin_friction",
+  "occlusion",
 };
 #define AQ_NATTRIBUTE ((int)(sizeof(aq_attributes) / sizeof(aq_attributes[0])))
-
-typedef struct {
-  mjtNum density;       // kg/m^3
-  mjtNum cd_sphere;     // drag coefficients, dimensionless
-  mjtNum cd_box;
-  mjtNum cd_mesh;
-  int drag;             // AQ_DRAG_*
-  int exclude_mask;     // bit g set: geoms of group g feel no water
-} aqConfig;
-
-typedef struct {
-  mjtNum v0[3], e1[3], e2[3], n[3];  // triangle frame in the geom frame (n outward)
-  mjtNum p1x, p2x, p2y;              // 2-D vertices (0,0), (p1x,0), (p2x,p2y) in (e1,e2)
-} aqTri;
-
-typedef struct {
-  int geom;
-  int body;
-  int type;             // mjGEOM_SPHERE, mjGEOM_BOX or mjGEOM_MESH
-  mjtNum cd;
-  mjtNum volume;        // m^3
-  mjtNum cvol[3];       // centre of volume in the geom frame
-  int tri_adr, tri_num; // mesh triangles in aqWater.tri
-} aqGeom;
-
-typedef struct {
-  aqConfig cfg;
-  int ngeom;
-  aqGeom* geom;
-  int ntri;
-  aqTri* tri;
-} aqWater;
 
 //---------------------------------- configuration -------------------------------------------------
 
@@ -98,6 +67,16 @@ static void aq_read_config(const mjModel* m, int instance, aqConfig* cfg) {
   } else if (drag && strcmp(drag, "pressure")) {
     mju_error("%s: config key 'drag' must be 'pressure' or 'projected', got '%s'",
               AQ_PLUGIN_NAME, drag);
+  }
+
+  cfg->skin_friction = aq_config_number(m, instance, "skin_friction", 0);
+  const char* occ = aq_config_str(m, instance, "occlusion");
+  cfg->occlusion = 0;
+  if (occ && !strcmp(occ, "true")) {
+    cfg->occlusion = 1;
+  } else if (occ && strcmp(occ, "false")) {
+    mju_error("%s: config key 'occlusion' must be 'true' or 'false', got '%s'", AQ_PLUGIN_NAME,
+              occ);
   }
 
   cfg->exclude_mask = 0;
@@ -145,56 +124,6 @@ static int aq_geom_in_water(const mjModel* m, const aqConfig* cfg, int i) {
             AQ_PLUGIN_NAME, name ? name : "(unnamed)", i, body ? body : "(unnamed)",
             aq_geom_type_name(type), group);
   return 0;
-}
-
-//---------------------------------- polygon moments -----------------------------------------------
-
-// moments of a polygon (q vertices, either winding) into M (order 00 10 01 20 11 02 30 21 12 03):
-// the sum over its edges of the moments of the triangle (origin, P_i, P_i+1), from the exact
-// integrals of barycentric monomials, int l1^a l2^b dA = 2 A a! b! / (a + b + 2)!
-static void aq_polygon_moments(const mjtNum P[][2], int q, mjtNum M[10]) {
-  mjtNum S[10] = {0};
-  for (int i = 0; i < q; i++) {
-    mjtNum x0 = P[i][0], y0 = P[i][1];
-    mjtNum x1 = P[(i + 1) % q][0], y1 = P[(i + 1) % q][1];
-    mjtNum A = 0.5 * (x0 * y1 - x1 * y0);  // signed area of (origin, P_i, P_i+1)
-    mjtNum xx = x0 * x0 + x0 * x1 + x1 * x1, yy = y0 * y0 + y0 * y1 + y1 * y1;
-    S[0] += A;
-    S[1] += A * (x0 + x1) / 3;
-    S[2] += A * (y0 + y1) / 3;
-    S[3] += A * xx / 6;
-    S[4] += A * (2 * x0 * y0 + 2 * x1 * y1 + x0 * y1 + x1 * y0) / 12;
-    S[5] += A * yy / 6;
-    S[6] += A * (x0 + x1) * (x0 * x0 + x1 * x1) / 10;
-    S[7] += A * (x0 * x0 * (3 * y0 + y1) + 2 * x0 * x1 * (y0 + y1) + x1 * x1 * (y0 + 3 * y1)) / 30;
-    S[8] += A * (y0 * y0 * (3 * x0 + x1) + 2 * y0 * y1 * (x0 + x1) + y1 * y1 * (x0 + 3 * x1)) / 30;
-    S[9] += A * (y0 + y1) * (y0 * y0 + y1 * y1) / 10;
-  }
-  mjtNum sign = S[0] < 0 ? -1 : 1;
-  for (int j = 0; j < 10; j++) M[j] = sign * S[j];
-}
-
-// the part of convex polygon P (n <= 4 vertices) where f = al + b1 s + b2 t >= 0, into Q
-static int aq_clip(const mjtNum P[][2], int n, mjtNum al, mjtNum b1, mjtNum b2, mjtNum Q[][2]) {
-  int q = 0;
-  for (int i = 0; i < n; i++) {
-    const mjtNum* p = P[i];
-    const mjtNum* r = P[(i + 1) % n];
-    mjtNum fp = al + b1 * p[0] + b2 * p[1];
-    mjtNum fr = al + b1 * r[0] + b2 * r[1];
-    if (fp >= 0) {
-      Q[q][0] = p[0];
-      Q[q][1] = p[1];
-      q++;
-    }
-    if ((fp > 0 && fr < 0) || (fp < 0 && fr > 0)) {
-      mjtNum lam = fp / (fp - fr);
-      Q[q][0] = p[0] + lam * (r[0] - p[0]);
-      Q[q][1] = p[1] + lam * (r[1] - p[1]);
-      q++;
-    }
-  }
-  return q;
 }
 
 //---------------------------------- face forces ---------------------------------------------------
@@ -256,12 +185,27 @@ static void aq_point_velocity(const mjModel* m, const mjData* d, int b, const mj
   u[2] += cvel[5] - m->opt.wind[2];
 }
 
+// M less the moments of the parts of face `face` that covers take away (occlusion), each clipped
+// to where al + be1 s + be2 t >= 0
+static void aq_uncover(mjtNum M[10], const aqCover* cov, int ncov, int face, mjtNum al,
+                       mjtNum be1, mjtNum be2) {
+  for (int i = 0; i < ncov; i++) {
+    if (cov[i].face != face) continue;
+    mjtNum Q[AQ_COVER_MAXV + 2][2], Mc[10];
+    int q = aq_clip((const mjtNum(*)[2])cov[i].P, cov[i].np, al, be1, be2, Q);
+    if (q < 3) continue;
+    aq_polygon_moments((const mjtNum(*)[2])Q, q, Mc);
+    for (int j = 0; j < 10; j++) M[j] -= cov[i].sign * Mc[j];
+  }
+}
+
 // Drag on one planar face, all in the geom frame: face origin c, axes e1 e2 n, polygon P (np
 // vertices) in (e1, e2); u, w: the relative velocity at the geom centre and the angular velocity.
 // Adds the force and the torque about the geom centre into F, T.
 static void aq_face(int drag, mjtNum k, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
                     const mjtNum n[3], const mjtNum P[][2], int np, int centered_rect,
-                    const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]) {
+                    const mjtNum u[3], const mjtNum w[3], const aqCover* cov, int ncov, int face,
+                    mjtNum F[3], mjtNum T[3]) {
   mjtNum uf[3], b1[3], b2[3];
   v_cross(uf, w, c);
   v_add(uf, u);
@@ -291,6 +235,7 @@ static void aq_face(int drag, mjtNum k, const mjtNum c[3], const mjtNum e1[3], c
     mjtNum Q[8][2];
     aq_polygon_moments((const mjtNum(*)[2])Q, aq_clip(P, np, al, be1, be2, Q), M);
   }
+  aq_uncover(M, cov, ncov, face, al, be1, be2);
 
   mjtNum Ff[3], Tf[3], cxF[3];
   aq_face_wrench(drag, k, M, uf, b1, b2, e1, e2, n, al, be1, be2, Ff, Tf);
@@ -306,7 +251,8 @@ static void aq_face(int drag, mjtNum k, const mjtNum c[3], const mjtNum e1[3], c
 // Then u.n = sgn ul[ax] - sgn w[i2] s + sgn w[i1] t, the force is along n (through c, so no c x F
 // term), and the torque about c is k sgn (Is e_i2 - It e_i1).
 static void aq_box_pressure(mjtNum k, const mjtNum size[3], const mjtNum ul[3],
-                            const mjtNum wl[3], mjtNum F[3], mjtNum T[3]) {
+                            const mjtNum wl[3], const aqCover* cov, int ncov, mjtNum F[3],
+                            mjtNum T[3]) {
   for (int ax = 0; ax < 3; ax++) {
     const int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
     const mjtNum a = size[i1], h = size[i2];
@@ -326,6 +272,7 @@ static void aq_box_pressure(mjtNum k, const mjtNum size[3], const mjtNum ul[3],
         mjtNum Q[8][2];
         aq_polygon_moments((const mjtNum(*)[2])Q, aq_clip(P, 4, al, be1, be2, Q), M);
       }
+      if (ncov) aq_uncover(M, cov, ncov, 2 * ax + (sgn > 0), al, be1, be2);
       const mjtNum a2 = al * al, ab1 = 2 * al * be1, ab2 = 2 * al * be2;
       const mjtNum b11 = be1 * be1, b12 = 2 * be1 * be2, b22 = be2 * be2;
       const mjtNum I0 = a2 * M[0] + ab1 * M[1] + ab2 * M[2] + b11 * M[3] + b12 * M[4] + b22 * M[5];
@@ -340,7 +287,43 @@ static void aq_box_pressure(mjtNum k, const mjtNum size[3], const mjtNum ul[3],
 
 //---------------------------------- per geom ------------------------------------------------------
 
-// adds the geom's buoyancy and drag into the body's force F and torque T about the point ref
+// the skin friction over every face of a box or mesh geom, less the covered parts (geom frame)
+static void aq_geom_friction(const aqWater* W, const mjModel* m, const aqGeom* g, mjtNum kf,
+                             const mjtNum ul[3], const mjtNum wl[3], mjtNum Fl[3], mjtNum Tl[3]) {
+  const aqCover* cov = W->cover + g->cover_adr;
+  const mjtNum* size = m->geom_size + 3 * g->geom;
+  static const mjtNum axis[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  int nface = g->type == mjGEOM_BOX ? 6 : g->tri_num;
+  for (int f = 0; f < nface; f++) {
+    mjtNum c[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+    const mjtNum *e1, *e2;
+    if (g->type == mjGEOM_BOX) {
+      int ax = f / 2, sgn = f % 2 ? 1 : -1, i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
+      c[ax] = sgn * size[ax];
+      n[ax] = sgn;
+      e1 = axis[i1];
+      e2 = axis[i2];
+      aq_rect_friction(kf, c, e1, e2, n, size[i1], size[i2], ul, wl, Fl, Tl);
+    } else {
+      const aqTri* t = W->tri + g->tri_adr + f;
+      if (t->p1x == 0) continue;
+      v_copy(c, t->v0);
+      v_copy(n, t->n);
+      e1 = t->e1;
+      e2 = t->e2;
+      mjtNum P[3][2] = {{0, 0}, {t->p1x, 0}, {t->p2x, t->p2y}};
+      aq_polygon_friction(kf, c, e1, e2, n, (const mjtNum(*)[2])P, 3, 1, ul, wl, Fl, Tl);
+    }
+    for (int i = 0; i < g->cover_num; i++) {
+      if (cov[i].face != f) continue;
+      aq_polygon_friction(kf, c, e1, e2, n, (const mjtNum(*)[2])cov[i].P, cov[i].np,
+                          -cov[i].sign, ul, wl, Fl, Tl);
+    }
+  }
+}
+
+// adds the geom's buoyancy, drag and skin friction into the body's force F and torque T about the
+// point ref
 static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, const aqGeom* g,
                            const mjtNum ref[3], int gravity_on, mjtNum F[3], mjtNum T[3]) {
   const mjtNum* xpos = d->geom_xpos + 3 * g->geom;
@@ -348,6 +331,7 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
   const mjtNum* size = m->geom_size + 3 * g->geom;
   mjtNum r[3], tmp[3];
   mjtNum k = 0.5 * W->cfg.density * g->cd;
+  mjtNum kf = g->type == mjGEOM_SPHERE ? 0 : 0.5 * W->cfg.density * W->cfg.skin_friction;
 
   // buoyancy at the centre of volume
   if (gravity_on && W->cfg.density > 0) {
@@ -360,8 +344,10 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
     v_add(F, Fb);
     v_add(T, tmp);
   }
-  if (k == 0) return;
+  if (k == 0 && kf == 0) return;
 
+  const aqCover* cov = W->cover + g->cover_adr;
+  int ncov = g->cover_num;
   mjtNum u[3], Fg[3] = {0, 0, 0};
   aq_point_velocity(m, d, g->body, xpos, u);
   if (g->type == mjGEOM_SPHERE) {
@@ -371,8 +357,10 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
     mjtNum ul[3], wl[3], Fl[3] = {0, 0, 0}, Tl[3] = {0, 0, 0}, Tg[3];
     v_matT(ul, R, u);
     v_matT(wl, R, d->cvel + 6 * g->body);
-    if (g->type == mjGEOM_BOX && W->cfg.drag == AQ_DRAG_PRESSURE) {
-      aq_box_pressure(k, size, ul, wl, Fl, Tl);
+    if (k == 0) {
+      // skin friction alone
+    } else if (g->type == mjGEOM_BOX && W->cfg.drag == AQ_DRAG_PRESSURE) {
+      aq_box_pressure(k, size, ul, wl, cov, ncov, Fl, Tl);
     } else if (g->type == mjGEOM_BOX) {
       static const mjtNum axis[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
       for (int ax = 0; ax < 3; ax++) {
@@ -384,7 +372,7 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
           n[ax] = sgn;
           c[ax] = sgn * size[ax];
           aq_face(W->cfg.drag, k, c, axis[i1], axis[i2], n, (const mjtNum(*)[2])P, 4, 1, ul, wl,
-                  Fl, Tl);
+                  cov, ncov, 2 * ax + (sgn > 0), Fl, Tl);
         }
       }
     } else {
@@ -392,9 +380,10 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
         const aqTri* t = W->tri + g->tri_adr + j;
         mjtNum P[3][2] = {{0, 0}, {t->p1x, 0}, {t->p2x, t->p2y}};
         aq_face(W->cfg.drag, k, t->v0, t->e1, t->e2, t->n, (const mjtNum(*)[2])P, 3, 0, ul, wl,
-                Fl, Tl);
+                cov, ncov, j, Fl, Tl);
       }
     }
+    if (kf > 0) aq_geom_friction(W, m, g, kf, ul, wl, Fl, Tl);
     v_mat(Fg, R, Fl);
     v_mat(Tg, R, Tl);
     v_add(T, Tg);
@@ -506,6 +495,13 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
       W->ntri += g->tri_num;
     }
   }
+  if (W->cfg.occlusion && aq_find_covers(m, W)) {
+    free(W->geom);
+    free(W->tri);
+    free(W->cover);
+    free(W);
+    return -1;
+  }
   d->plugin_data[instance] = (uintptr_t)W;
   return 0;
 }
@@ -515,6 +511,7 @@ static void aq_destroy(mjData* d, int instance) {
   if (W) {
     free(W->geom);
     free(W->tri);
+    free(W->cover);
     free(W);
   }
   d->plugin_data[instance] = 0;

@@ -56,6 +56,15 @@ def clip_polygon(poly: np.ndarray, f: np.ndarray) -> np.ndarray:
     return np.array(out).reshape(-1, 2)
 
 
+def _uncovered(moments: dict, covers, f_of) -> dict:
+    """``moments`` less those of the covers (sign, polygon) of the face, each clipped where the
+    linear function ``f_of(polygon)`` (its vertex values) is >= 0."""
+    for sign, cover in covers:
+        part = polygon_moments(clip_polygon(cover, f_of(cover)))
+        moments = {key: v - sign * part[key] for key, v in moments.items()}
+    return moments
+
+
 def _poly_mul(a: dict, b: dict) -> dict:
     out: dict = {}
     for (p1, q1), c1 in a.items():
@@ -75,12 +84,14 @@ def face_wrench(
     omega: np.ndarray,
     k: float,
     drag: str,
+    covers=(),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Drag force (N) and torque about ``origin`` (N m) on a planar face.
 
     The face is ``poly`` (n, 2) in coordinates (s, t) along unit axes ``e1``, ``e2`` from
     ``origin``, with outward unit ``normal``; ``u0`` (m/s) is the velocity relative to the water at
-    ``origin`` and ``omega`` (rad/s) the body's angular velocity; ``k`` = rho C_D / 2.
+    ``origin`` and ``omega`` (rad/s) the body's angular velocity; ``k`` = rho C_D / 2;
+    ``covers``: (sign, polygon) parts of the face that feel no water (occlusion).
     """
     b1, b2 = np.cross(omega, e1), np.cross(omega, e2)
     # the local relative velocity u(s, t) = u0 + s b1 + t b2 as a vector-valued polynomial
@@ -89,7 +100,10 @@ def face_wrench(
     values = np.array([f[(0, 0)] + f[(1, 0)] * s + f[(0, 1)] * t for s, t in poly])
     if not np.any(values > 0):
         return np.zeros(3), np.zeros(3)
-    moments = polygon_moments(clip_polygon(poly, values))
+    def f_of(p):
+        return np.array([f[(0, 0)] + f[(1, 0)] * s + f[(0, 1)] * t for s, t in p])
+
+    moments = _uncovered(polygon_moments(clip_polygon(poly, values)), covers, f_of)
     if drag == "pressure":
         density = {key: -k * c * normal for key, c in _poly_mul(f, f).items()}
     else:
@@ -103,6 +117,139 @@ def face_wrench(
     first_t = sum(vec * moments[(p, q + 1)] for (p, q), vec in density.items())
     torque = np.cross(e1, first_s) + np.cross(e2, first_t)
     return np.asarray(force, dtype=float), np.asarray(torque, dtype=float)
+
+
+_R15 = np.sqrt(15.0)
+_B1, _B2 = (6 - _R15) / 21, (6 + _R15) / 21
+# Dunavant's 7-point rule of degree 5: barycentric points and weights (of the area)
+TRIANGLE_RULE = (
+    np.array([[1 / 3, 1 / 3, 1 / 3], [1 - 2 * _B1, _B1, _B1], [_B1, 1 - 2 * _B1, _B1],
+              [_B1, _B1, 1 - 2 * _B1], [1 - 2 * _B2, _B2, _B2], [_B2, 1 - 2 * _B2, _B2],
+              [_B2, _B2, 1 - 2 * _B2]]),
+    np.array([9 / 40] + [(155 - _R15) / 1200] * 3 + [(155 + _R15) / 1200] * 3),
+)
+# a rectangle's rule: cut into 2 x 2 quarters, each with the 2 x 2 Gauss-Legendre rule
+_QUARTERS = np.array([-0.5, -0.5, 0.5, 0.5]) + np.array([-1, 1, -1, 1]) * 0.5 / np.sqrt(3.0)
+
+
+def friction_points(poly: np.ndarray, rectangle: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrature points (m, 2) and weights (m,) (m^2) of the skin friction over a face
+    polygon: on a centred rectangle 2 x 2 quarters, each with the 2 x 2 Gauss-Legendre rule;
+    else a fan of triangles from the first vertex, each with the 7-point rule."""
+    if rectangle:
+        a, h = poly[2]
+        s, t = np.meshgrid(a * _QUARTERS, h * _QUARTERS, indexing="ij")
+        return np.stack([s.ravel(), t.ravel()], axis=1), np.full(16, a * h / 4)
+    bary, weight = TRIANGLE_RULE
+    points, weights = [], []
+    for k in range(1, len(poly) - 1):
+        tri = poly[[0, k, k + 1]]
+        (x1, y1), (x2, y2) = tri[1] - tri[0], tri[2] - tri[0]
+        area = 0.5 * abs(x1 * y2 - x2 * y1)
+        points.append(bary @ tri)
+        weights.append(area * weight)
+    if not points:
+        return np.zeros((0, 2)), np.zeros(0)
+    return np.concatenate(points), np.concatenate(weights)
+
+
+def face_friction(origin, e1, e2, normal, poly, rectangle, rel_velocity, kf, ref, covers=()):
+    """Skin friction -kf |u_t| u_t over a face (force, torque about ``ref``), world frame, less
+    its covers; ``rel_velocity(p)``: the velocity relative to the water at the point p."""
+    force, torque = np.zeros(3), np.zeros(3)
+    for sign, p, rect in ((1.0, poly, rectangle), *((-s, c, False) for s, c in covers)):
+        points, weights = friction_points(p, rect)
+        for (s, t), w in zip(points, weights, strict=True):
+            x = origin + s * e1 + t * e2
+            u = rel_velocity(x)
+            ut = u - (u @ normal) * normal
+            tau = -kf * sign * w * np.linalg.norm(ut) * ut
+            force += tau
+            torque += np.cross(x - ref, tau)
+    return force, torque
+
+
+def _intersect(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The intersection of convex polygons a and b (either winding)."""
+    wind = 1.0 if _signed_area(b) >= 0 else -1.0
+    out = a
+    for i in range(len(b)):
+        p, r = b[i], b[(i + 1) % len(b)]
+        if len(out) == 0:
+            break
+        left = wind * ((r[0] - p[0]) * (out[:, 1] - p[1]) - (r[1] - p[1]) * (out[:, 0] - p[0]))
+        out = clip_polygon(out, left)
+    return out
+
+
+def _signed_area(p: np.ndarray) -> float:
+    return 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+COVER_GAP = 1e-6  # m, as the plugin's
+
+
+def face_covers(model: mujoco.MjModel, config: WaterConfig) -> dict:
+    """The covered parts of every face at the rest pose (occlusion): {(geom, face): [(sign,
+    polygon (n, 2)), ...]} in the face coordinates of ``_geom_faces``. Built from MuJoCo's own
+    kinematics at qpos0 (the plugin composes the rest pose itself)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0
+    mujoco.mj_kinematics(model, data)
+    geoms = list(_water_geoms(model, config))
+    boxes = [g for g, kind in geoms if kind == "box"]
+    out = {}
+    for g, kind in geoms:
+        if kind == "sphere":
+            continue
+        root = model.body_rootid[model.geom_bodyid[g]]
+        for face, (origin, e1, e2, normal, poly, _) in enumerate(_geom_faces(model, data, g, kind)):
+            covers = []
+            for b in boxes:
+                if b == g or model.body_rootid[model.geom_bodyid[b]] != root:
+                    continue
+                pos, mat, size = data.geom_xpos[b], data.geom_xmat[b].reshape(3, 3), \
+                    model.geom_size[b]
+                cover = poly
+                for i in range(3):
+                    for side in (1.0, -1.0):
+                        if len(cover) == 0:
+                            break
+                        x = origin + 2 * COVER_GAP * normal + cover[:, :1] * e1 \
+                            + cover[:, 1:] * e2
+                        local = (x - pos) @ mat[:, i]
+                        cover = clip_polygon(cover, size[i] + COVER_GAP - side * local)
+                if len(cover) >= 3 and polygon_moments(cover)[(0, 0)] > 1e-12:
+                    covers.append((1.0, cover))
+            pairs = []
+            for i in range(len(covers)):
+                for j in range(i + 1, len(covers)):
+                    both = _intersect(covers[i][1], covers[j][1])
+                    if len(both) >= 3 and polygon_moments(both)[(0, 0)] > 1e-12:
+                        pairs.append((-1.0, both))
+            if covers:
+                out[(g, face)] = covers + pairs
+    return out
+
+
+def _geom_faces(model, data, g, kind):
+    """A box's or a mesh's faces: (origin, e1, e2, normal, polygon, is a centred rectangle),
+    world frame, boxes in the plugin's face order (2 axis + (side > 0))."""
+    pos, mat, size = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), model.geom_size[g]
+    if kind == "box":
+        for origin, e1, e2, normal, poly in _box_faces(pos, mat, size):
+            yield origin, e1, e2, normal, poly, True
+        return
+    for a, b_, c in mesh_world_triangles(model, data, g):
+        normal = np.cross(b_ - a, c - a)
+        if np.linalg.norm(normal) == 0 or np.linalg.norm(b_ - a) == 0:
+            yield a, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((0, 2)), False
+            continue
+        normal /= np.linalg.norm(normal)
+        e1 = (b_ - a) / np.linalg.norm(b_ - a)
+        e2 = np.cross(normal, e1)
+        poly = np.array([[0.0, 0.0], [(b_ - a) @ e1, 0.0], [(c - a) @ e1, (c - a) @ e2]])
+        yield a, e1, e2, normal, poly, False
 
 
 def _box_faces(pos: np.ndarray, mat: np.ndarray, size: np.ndarray):
@@ -157,6 +304,8 @@ def reference_wrenches(
     out = np.zeros((model.nbody, 6))
     gravity_on = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
     rho = config.density
+    kf = 0.5 * rho * config.skin_friction
+    covers = face_covers(model, config) if config.occlusion else {}
     for g, kind in _water_geoms(model, config):
         b = model.geom_bodyid[g]
         ref = data.xipos[b]
@@ -167,7 +316,7 @@ def reference_wrenches(
         def rel_velocity(p, omega=omega, v_com=v_com, ref=ref):
             return v_com + np.cross(omega, p - ref) - model.opt.wind
 
-        pos, mat, size = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), model.geom_size[g]
+        pos, size = data.geom_xpos[g], model.geom_size[g]
         k = 0.5 * rho * config.drag_coefficient(kind)
         force, torque = np.zeros(3), np.zeros(3)
 
@@ -179,25 +328,25 @@ def reference_wrenches(
             volume, centre = 4.0 / 3.0 * np.pi * size[0] ** 3, pos
             u = rel_velocity(pos)
             add(-k * np.pi * size[0] ** 2 * np.linalg.norm(u) * u, np.zeros(3), pos)
-        elif kind == "box":
-            volume, centre = 8.0 * np.prod(size), pos
-            for origin, e1, e2, normal, poly in _box_faces(pos, mat, size):
-                f, t = face_wrench(origin, e1, e2, normal, poly, rel_velocity(origin), omega, k,
-                                   config.drag)
-                add(f, t, origin)
         else:
-            tris = mesh_world_triangles(model, data, g)
-            volume, centre = mesh_volume_centroid(tris)
-            for a, b_, c in tris:
-                normal = np.cross(b_ - a, c - a)
-                if np.linalg.norm(normal) == 0 or np.linalg.norm(b_ - a) == 0:
+            if kind == "box":
+                volume, centre = 8.0 * np.prod(size), pos
+            else:
+                volume, centre = mesh_volume_centroid(mesh_world_triangles(model, data, g))
+            for face, (origin, e1, e2, normal, poly, rect) in enumerate(
+                    _geom_faces(model, data, g, kind)):
+                if len(poly) == 0:
                     continue
-                normal /= np.linalg.norm(normal)
-                e1 = (b_ - a) / np.linalg.norm(b_ - a)
-                e2 = np.cross(normal, e1)
-                poly = np.array([[0.0, 0.0], [(b_ - a) @ e1, 0.0], [(c - a) @ e1, (c - a) @ e2]])
-                f, t = face_wrench(a, e1, e2, normal, poly, rel_velocity(a), omega, k, config.drag)
-                add(f, t, a)
+                cov = covers.get((g, face), ())
+                if k:
+                    f, t = face_wrench(origin, e1, e2, normal, poly, rel_velocity(origin), omega,
+                                       k, config.drag, cov)
+                    add(f, t, origin)
+                if kf:
+                    f, t = face_friction(origin, e1, e2, normal, poly, rect, rel_velocity, kf,
+                                         ref, cov)
+                    force += f
+                    torque += t
         if gravity_on:
             add(-rho * volume * model.opt.gravity, np.zeros(3), centre)
         out[b, :3] += force

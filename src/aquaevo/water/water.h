@@ -1,0 +1,75 @@
+// The water's shared types: its settings, the faces it integrates over, the parts of faces other
+// geoms cover, and what each translation unit offers the others.
+#ifndef AQUAEVO_WATER_WATER_H_
+#define AQUAEVO_WATER_WATER_H_
+
+#include <mujoco/mujoco.h>
+
+enum { AQ_DRAG_PRESSURE = 0, AQ_DRAG_PROJECTED = 1 };
+
+typedef struct {
+  mjtNum density;       // kg/m^3
+  mjtNum cd_sphere;     // drag coefficients, dimensionless
+  mjtNum cd_box;
+  mjtNum cd_mesh;
+  int drag;             // AQ_DRAG_*
+  int exclude_mask;     // bit g set: geoms of group g feel no water
+  mjtNum skin_friction; // C_f of the tangential stress 1/2 rho C_f |u_t| u_t (0: none)
+  int occlusion;        // 1: the parts of faces covered by another geom of the tree feel no water
+} aqConfig;
+
+typedef struct {
+  mjtNum v0[3], e1[3], e2[3], n[3];  // triangle frame in the geom frame (n outward)
+  mjtNum p1x, p2x, p2y;              // 2-D vertices (0,0), (p1x,0), (p2x,p2y) in (e1,e2)
+} aqTri;
+
+#define AQ_COVER_MAXV 24  // vertices of a covered polygon (two clipped faces intersected)
+
+// A convex part of one face of a geom that another geom of the same kinematic tree covers at the
+// model's rest pose (qpos0), in the face's 2-D coordinates. sign = +1: subtracted from the face;
+// -1: added back (where two covers of the face overlap: inclusion-exclusion over pairs).
+typedef struct {
+  int face;             // box: 2 axis + (side > 0); mesh: the triangle's index within the geom
+  int sign;
+  int np;
+  mjtNum P[AQ_COVER_MAXV][2];
+} aqCover;
+
+typedef struct {
+  int geom;
+  int body;
+  int type;             // mjGEOM_SPHERE, mjGEOM_BOX or mjGEOM_MESH
+  mjtNum cd;
+  mjtNum volume;        // m^3
+  mjtNum cvol[3];       // centre of volume in the geom frame
+  int tri_adr, tri_num; // mesh triangles in aqWater.tri
+  int cover_adr, cover_num;  // its faces' covered parts in aqWater.cover, by face
+} aqGeom;
+
+typedef struct {
+  aqConfig cfg;
+  int ngeom;
+  aqGeom* geom;
+  int ntri;
+  aqTri* tri;
+  int ncover;
+  aqCover* cover;
+} aqWater;
+
+// occlusion.c: the covered parts of every face at the rest pose (fills W->cover and each geom's
+// cover_adr, cover_num); returns 0, or -1 when out of memory
+int aq_find_covers(const mjModel* m, aqWater* W);
+
+// friction.c: the skin friction -kf |u_t| u_t over the rectangle [-a, a] x [-h, h] (16
+// Gauss-Legendre points), or over the convex polygon P (np vertices) in the face
+// plane (origin c, axes e1 e2, normal n, geom frame), times sign, added into F and into T (about
+// the geom's origin); u and w: the relative velocity at the geom's origin and the angular
+// velocity, geom frame
+void aq_rect_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
+                      const mjtNum n[3], mjtNum a, mjtNum h, const mjtNum u[3],
+                      const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
+void aq_polygon_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
+                         const mjtNum n[3], const mjtNum P[][2], int np, mjtNum sign,
+                         const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
+
+#endif  // AQUAEVO_WATER_WATER_H_

@@ -1,0 +1,174 @@
+"""The physical water's terms beside the paper's: occlusion (covered faces feel no water) and skin
+friction. Closed forms, invariants, the quadrature's stated error, bad config, and the paper's
+water left exactly as it was (the plugin against its twin on random models: test_plugin.py)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aquaevo.creature import EelDesign, FishDesign, FlatfishDesign
+from aquaevo.task.world import EpisodeSettings, build_world
+from aquaevo.water import WaterConfig, add_water, add_water_to_xml, reference_wrenches
+from aquaevo.water.checks import boxes_towed_face_to_face, plate_towed_edgewise
+from aquaevo.water.reference import face_covers, polygon_moments
+
+from conftest import BOX
+
+RHO = WaterConfig().density
+
+
+def plate(size, q=(1, 0, 0, 0), config=None):
+    spec = mujoco.MjSpec()
+    spec.option.gravity = [0, 0, 0]
+    body = spec.worldbody.add_body(quat=list(q))
+    body.add_freejoint()
+    body.add_geom(type=BOX, size=list(size), density=1000.0)
+    add_water(spec, config)
+    model = spec.compile()
+    return model, mujoco.MjData(model)
+
+
+@pytest.mark.parametrize("drag", ["pressure", "projected"])
+def test_closed_forms_of_validate(drag):
+    water = WaterConfig(drag=drag)
+    for check in (plate_towed_edgewise(water), boxes_towed_face_to_face(water, True),
+                  boxes_towed_face_to_face(water, False)):
+        assert check.passed and check.rel_error < 1e-12, check
+
+
+def test_skin_friction_of_a_plate_towed_in_its_plane_is_exact_and_linear_in_c_f():
+    """Towed in its plane at any heading h, a plate L x t x w feels on each face 1/2 rho C_f U^2
+    |h_t| h_t over its area, h_t the heading along the face (a constant integrand: the quadrature
+    is exact): -1/2 rho C_f U^2 [2 L w h + 2 t w |h_z| h_z e_z + 2 L t |h_x| h_x e_x]."""
+    L, t, w, U = 0.4, 0.002, 0.2, 0.5
+    h = np.array([np.cos(0.3), 0.0, np.sin(0.3)])
+    for cf in (0.003, 0.012):
+        model, data = plate((L / 2, t / 2, w / 2), config=WaterConfig(skin_friction=cf,
+                                                                       cd_box=0.0))
+        data.qvel[:3] = U * h
+        mujoco.mj_forward(model, data)
+        expected = -0.5 * RHO * cf * U**2 * (2 * L * w * h
+                                             + 2 * t * w * abs(h[2]) * np.array([0, 0, h[2]])
+                                             + 2 * L * t * abs(h[0]) * np.array([h[0], 0, 0]))
+        np.testing.assert_allclose(data.qfrc_passive[:3], expected, rtol=1e-12)
+
+
+def _subdivided_friction(size, omega, cf, n):
+    """The friction torque on a box spinning at omega, its faces cut into n x n boxes' worth of
+    sub-faces (each sub-face's own 3 x 3 rule), from the twin: the converged reference."""
+    a = np.array(size)
+    total = np.zeros(3)
+    model, data = plate(size, config=WaterConfig(skin_friction=cf, cd_box=0.0))
+    data.qvel[3:] = omega
+    mujoco.mj_forward(model, data)
+    # the same face integral by sub-faces: one plugin call per sub-face plate would move its
+    # centre, so integrate here directly with a dense Gauss product rule
+    x, w = np.polynomial.legendre.leggauss(n)
+    for ax in range(3):
+        i1, i2 = (ax + 1) % 3, (ax + 2) % 3
+        for sign in (-1.0, 1.0):
+            s, t = np.meshgrid(a[i1] * x, a[i2] * x, indexing="ij")
+            weight = a[i1] * a[i2] * np.outer(w, w)
+            p = np.zeros(s.shape + (3,))
+            p[..., ax] = sign * a[ax]
+            p[..., i1], p[..., i2] = s, t
+            u = np.cross(omega, p)
+            normal = np.zeros(3)
+            normal[ax] = sign
+            ut = u - (u @ normal)[..., None] * normal
+            tau = -0.5 * RHO * cf * np.linalg.norm(ut, axis=-1)[..., None] * ut
+            total += np.einsum("ij,ijk->k", weight, np.cross(p, tau))
+    return data.qfrc_passive[3:], total
+
+
+@pytest.mark.parametrize("omega", [(0.0, 3.0, 0.0), (1.0, 2.0, -0.5), (4.0, 0.0, 0.0)])
+def test_friction_quadrature_error_under_rotation_is_as_documented(omega):
+    """docs/water.md: the rectangle's rule (2 x 2 quarters of 2 x 2 Gauss points) errs by under
+    0.3 % on a spinning plate's friction torque (its integrand |u_t| u_t has a kink where u_t
+    vanishes, at the spin axis)."""
+    size = (0.15, 0.002, 0.05)
+    got, converged = _subdivided_friction(size, np.array(omega), 0.01, 200)
+    err = np.linalg.norm(got - converged) / np.linalg.norm(converged)
+    assert err < 0.003, err
+
+
+finite = st.floats(-3, 3, allow_nan=False)
+vec3 = st.tuples(finite, finite, finite).map(np.array)
+size3 = st.tuples(*[st.floats(0.005, 0.4)] * 3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(size=size3, v=vec3, w=vec3)
+def test_skin_friction_never_adds_energy(size, v, w):
+    """Every quadrature point's power is -kf |u_t|^3 <= 0 (positive weights)."""
+    model, data = plate(size, config=WaterConfig(skin_friction=0.01, cd_box=0.0))
+    data.qvel[:3], data.qvel[3:] = v, w
+    mujoco.mj_forward(model, data)
+    assert data.qfrc_passive @ data.qvel <= 1e-15
+
+
+def test_occlusion_covers_the_faces_a_creature_hides():
+    """The eel (its segments narrow towards the tail): every segment's front face is covered
+    whole by the one ahead, whose rear face is covered in part; the head's two halves cover each
+    other's inner face; the head's front and the tail's rear stay open."""
+    water = WaterConfig(occlusion=True)
+    model = build_world(EpisodeSettings(creature=EelDesign(), water=water), brain=False).model
+    covers = face_covers(model, water)
+
+    def covered(geom: str, face: int) -> float:
+        """The covered fraction of a box face (face 2 axis + (side > 0): 1 is the front, x+)."""
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+        size = model.geom_size[g]
+        area = 4 * size[(face // 2 + 1) % 3] * size[(face // 2 + 2) % 3]
+        return sum(s * polygon_moments(p)[(0, 0)] for s, p in covers.get((g, face), [])) / area
+
+    front, rear = 1, 0
+    for i in range(1, 6):
+        assert covered(f"box{i}", front) == pytest.approx(1.0, abs=1e-4)
+        ahead = ["box0_dorsal", "box0_ventral"] if i == 1 else [f"box{i - 1}"]
+        for geom in ahead:
+            assert 0.2 < covered(geom, rear) < 0.99
+    assert covered("box0_dorsal", 2) == pytest.approx(1.0, abs=1e-4)  # y-: on the ventral half
+    assert covered("box0_ventral", 3) == pytest.approx(1.0, abs=1e-4)
+    assert covered("box0_dorsal", front) == 0 and covered("box5", rear) == 0
+
+
+@pytest.mark.parametrize("creature", [FlatfishDesign(), EelDesign(), FishDesign()])
+def test_occlusion_lowers_every_builtin_creatures_axial_drag(creature):
+    """Gliding forward, a creature with occlusion feels less drag than without (fewer faces meet
+    the flow), and exactly its unoccluded drag less its covered faces' (twin = plugin)."""
+    out = {}
+    for occlusion in (False, True):
+        water = WaterConfig(occlusion=occlusion)
+        world = build_world(EpisodeSettings(creature=creature, water=water), brain=False)
+        model, data = world.model, mujoco.MjData(world.model)
+        model.opt.gravity[:] = 0
+        mujoco.mj_forward(model, data)
+        data.qvel[:3] = data.xmat[1].reshape(3, 3) @ np.array([0.5, 0, 0])  # head first
+        mujoco.mj_forward(model, data)
+        drag = reference_wrenches(model, data, water)[1:, :3].sum(axis=0)
+        np.testing.assert_allclose(data.qfrc_passive[:3], drag, rtol=1e-9, atol=1e-12)
+        out[occlusion] = np.linalg.norm(drag)
+    assert out[True] < out[False]
+
+
+def test_the_papers_water_keeps_its_models_and_bad_values_are_refused():
+    # off by default: the plugin config of the paper's water has no new key
+    xml = add_water_to_xml("<mujoco/>")
+    assert "skin_friction" not in xml and "occlusion" not in xml
+    on = add_water_to_xml("<mujoco/>", WaterConfig(skin_friction=0.01, occlusion=True))
+    assert 'key="skin_friction" value="0.01"' in on and 'key="occlusion" value="true"' in on
+    with pytest.raises(ValueError, match="water.skin_friction must be a finite number >= 0"):
+        WaterConfig(skin_friction=-0.1)
+    with pytest.raises(ValueError, match="water.occlusion must be true or false"):
+        WaterConfig(occlusion="yes")
+    bad = add_water_to_xml("<mujoco><worldbody><body><freejoint/><geom type='box' "
+                           "size='.1 .1 .1'/></body></worldbody></mujoco>").replace(
+        '<instance name="water">', '<instance name="water"><config key="occlusion" '
+        'value="maybe"/>', 1)
+    with pytest.raises(ValueError, match="'occlusion' must be 'true' or 'false', got 'maybe'"):
+        mujoco.MjModel.from_xml_string(bad)
