@@ -3,7 +3,8 @@
 # default light), seeds 0-4 each, then `aquaevo analyze` of every elite and the table. The flatfish
 # rows come from the reproduction study (benchmarks/study.sh; its pressure-seed0..4 runs are linked
 # in as flatfish-seed0..4 when they exist). Unfinished runs resume when the script is run again.
-# Usage: bash benchmarks/swimmers.sh [OUT_DIR]   (default runs/swimmers; KINDS, SEEDS override)
+# Usage: bash benchmarks/swimmers.sh [OUT_DIR]   (default runs/swimmers; KINDS, SEEDS override;
+# CONFIG=examples/water.toml: in the physical water)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/swimmers}
@@ -16,7 +17,8 @@ for kind in ${KINDS:-eel fish}; do
     if [[ -f "$run/history.csv" && -f "$run/checkpoint.npz" ]]; then
       "$bin" evolve --resume "$run" --quiet
     else
-      "$bin" evolve --creature "$kind" --seed "$seed" --out "$run" --quiet
+      "$bin" evolve ${CONFIG:+--config "$CONFIG"} --creature "$kind" --seed "$seed" --out "$run" \
+        --quiet
     fi
   done
 done

@@ -132,10 +132,23 @@ class SegmentChain(BodyPlan):
 
 def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:
     """I_j = 1 / (M^-1)_jj (kg m^2) of each hinge at rest, every other degree of freedom free
-    (the creature floats in zero gravity)."""
-    probe = spec.copy()
-    probe.option.gravity = [0, 0, 0]
-    model = probe.compile()
+    (the creature floats in zero gravity); with a water of added mass already in ``spec``, its
+    added inertia included (the plugin adds it to the mass matrix)."""
+    if not spec.plugins:
+        probe = spec.copy()
+        probe.option.gravity = [0, 0, 0]
+        model = probe.compile()
+    else:  # MjSpec.copy leaves plugins out: compile the spec itself, then put it back
+        gravity, simple = list(spec.option.gravity), [b.simple for b in spec.bodies]
+        spec.option.gravity = [0, 0, 0]
+        for body in spec.bodies:  # (a simple body could not hold the water's added mass)
+            body.simple = 0
+        try:
+            model = spec.compile()
+        finally:
+            spec.option.gravity = gravity
+            for body, s in zip(spec.bodies, simple, strict=True):
+                body.simple = s
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     full = np.zeros((model.nv, model.nv))

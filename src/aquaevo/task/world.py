@@ -175,14 +175,22 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
                             material="glow", group=2)
     spec.worldbody.add_light(name="lamp", pos=list(settings.task.light), castshadow=False,
                              diffuse=[1, 0.95, 0.7])
+    # with added mass the water goes in first, so that the servo rule (kv = I / tau, computed as
+    # the creature is built) sees the inertia the servos really drive: the body's and the water's
+    early = water and settings.water.added_mass
+    if early:
+        add_water(spec, settings.water)
     settings.creature.build(spec, settings.task.start)
+    if early:
+        for body in spec.bodies:  # (add_water's rule, for the creature's bodies too)
+            body.simple = 0
     # where the brain sees the light: a mocap body (no geom, so the water ignores it; after the
     # creature, whose bodies keep their ids) whose mocap_pos is each simulation's own state, so
     # that one batch can hold several lights
     target = spec.worldbody.add_body(name=LIGHT_BODY, mocap=True, pos=list(settings.task.light))
     target.add_site(name=LIGHT_BODY, size=[0.02, 0, 0], group=5)
     _add_cameras(spec, settings)
-    if water:
+    if water and not early:
         add_water(spec, settings.water)
     if brain:
         layout = settings.layout

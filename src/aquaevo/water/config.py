@@ -35,6 +35,9 @@ class WaterConfig:
     # the parts of faces covered by another box of the same creature at rest feel no water
     # (false: every face meets the water, the paper's; docs/water.md, "Occlusion")
     occlusion: bool = False
+    # every body carries the water's added mass and inertia of its geoms, with the Kirchhoff
+    # forces (false: none, the paper's; docs/water.md, "Added mass"); needs the Newton or CG solver
+    added_mass: bool = False
 
     def __post_init__(self) -> None:
         for name in ("density", "cd_sphere", "cd_box", "cd_mesh", "skin_friction"):
@@ -44,8 +47,10 @@ class WaterConfig:
             if not math.isfinite(value) or value < 0:
                 raise ValueError(f"water.{name} must be a finite number >= 0, got {value!r}")
             object.__setattr__(self, name, float(value))
-        if not isinstance(self.occlusion, bool):
-            raise ValueError(f"water.occlusion must be true or false, got {self.occlusion!r}")
+        for name in ("occlusion", "added_mass"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"water.{name} must be true or false, got "
+                                 f"{getattr(self, name)!r}")
         if self.drag not in DRAG_READINGS:
             valid = ", ".join(map(repr, DRAG_READINGS))
             raise ValueError(f"water.drag must be one of {valid}, got {self.drag!r}")
@@ -72,6 +77,7 @@ class WaterConfig:
             # (the paper's water leaves these keys out: its models stay as they were)
             "skin_friction": repr(self.skin_friction) if self.skin_friction else "",
             "occlusion": "true" if self.occlusion else "",
+            "added_mass": "true" if self.added_mass else "",
         }
 
     def drag_coefficient(self, geom_type: str) -> float:

@@ -19,6 +19,9 @@ def add_water(
     spec.activate_plugin(PLUGIN_NAME)
     plugin = spec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
     plugin.config = {k: v for k, v in config.plugin_config().items() if v}
+    if config.added_mass:  # a simple body's mass matrix is diagonal: no room for added mass
+        for body in spec.bodies:
+            body.simple = 0
     return plugin
 
 
@@ -44,4 +47,7 @@ def add_water_to_xml(xml: str, config: WaterConfig | None = None, *, name: str =
     for key, value in config.plugin_config().items():
         if value:
             ET.SubElement(instance, "config", key=key, value=value)
+    if config.added_mass:  # a simple body's mass matrix is diagonal: no room for added mass
+        for body in root.iter("body"):
+            body.set("simple", "false")
     return ET.tostring(root, encoding="unicode")

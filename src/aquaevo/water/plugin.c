@@ -28,7 +28,7 @@
 
 static const char* const aq_attributes[] = {
   "density", "cd_sphere", "cd_box", "cd_mesh", "drag", "exclude_groups", "skin_friction",
-  "occlusion",
+  "occlusion", "added_mass",
 };
 #define AQ_NATTRIBUTE ((int)(sizeof(aq_attributes) / sizeof(aq_attributes[0])))
 
@@ -54,6 +54,14 @@ static mjtNum aq_config_number(const mjModel* m, int instance, const char* key, 
   return x;
 }
 
+static int aq_config_bool(const mjModel* m, int instance, const char* key) {
+  const char* s = aq_config_str(m, instance, key);
+  if (!s || !strcmp(s, "false")) return 0;
+  if (!strcmp(s, "true")) return 1;
+  mju_error("%s: config key '%s' must be 'true' or 'false', got '%s'", AQ_PLUGIN_NAME, key, s);
+  return 0;
+}
+
 static void aq_read_config(const mjModel* m, int instance, aqConfig* cfg) {
   cfg->density = aq_config_number(m, instance, "density", 998.203);
   cfg->cd_sphere = aq_config_number(m, instance, "cd_sphere", 0.47);
@@ -70,14 +78,8 @@ static void aq_read_config(const mjModel* m, int instance, aqConfig* cfg) {
   }
 
   cfg->skin_friction = aq_config_number(m, instance, "skin_friction", 0);
-  const char* occ = aq_config_str(m, instance, "occlusion");
-  cfg->occlusion = 0;
-  if (occ && !strcmp(occ, "true")) {
-    cfg->occlusion = 1;
-  } else if (occ && strcmp(occ, "false")) {
-    mju_error("%s: config key 'occlusion' must be 'true' or 'false', got '%s'", AQ_PLUGIN_NAME,
-              occ);
-  }
+  cfg->occlusion = aq_config_bool(m, instance, "occlusion");
+  cfg->added_mass = aq_config_bool(m, instance, "added_mass");
 
   cfg->exclude_mask = 0;
   const char* s = aq_config_str(m, instance, "exclude_groups");
@@ -450,7 +452,12 @@ static int aq_nstate(const mjModel* m, int instance) {
   // error names the problem at compile time rather than at mj_makeData
   aqConfig cfg;
   aq_read_config(m, instance, &cfg);
-  for (int i = 0; i < m->ngeom; i++) aq_geom_in_water(m, &cfg, i);
+  for (int i = 0; i < m->ngeom; i++) {
+    if (aq_geom_in_water(m, &cfg, i) && cfg.added_mass) {
+      aq_added_mass_refuse_simple(m, m->geom_bodyid[i]);
+    }
+  }
+  if (cfg.added_mass) aq_added_mass_refuse_pgs(m);
   return 0;
 }
 
@@ -495,10 +502,18 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
       W->ntri += g->tri_num;
     }
   }
-  if (W->cfg.occlusion && aq_find_covers(m, W)) {
+  if (W->cfg.added_mass) {
+    for (int i = 0; i < W->ngeom; i++) aq_added_mass_geom(m, W->geom + i, W->cfg.density);
+    W->scratch = (mjtNum*)calloc(24 * m->nv + 2 * m->nv * m->nv + 1, sizeof(mjtNum));
+    W->M_after = (mjtNum*)calloc(m->nC + 1, sizeof(mjtNum));
+  }
+  if ((W->cfg.occlusion && aq_find_covers(m, W)) ||
+      (W->cfg.added_mass && (!W->scratch || !W->M_after))) {
     free(W->geom);
     free(W->tri);
     free(W->cover);
+    free(W->scratch);
+    free(W->M_after);
     free(W);
     return -1;
   }
@@ -512,6 +527,8 @@ static void aq_destroy(mjData* d, int instance) {
     free(W->geom);
     free(W->tri);
     free(W->cover);
+    free(W->scratch);
+    free(W->M_after);
     free(W);
   }
   d->plugin_data[instance] = 0;
@@ -545,6 +562,7 @@ static void aq_compute(const mjModel* m, mjData* d, int instance, int capability
     }
     mj_applyFT(m, d, F, T, ref, b, d->qfrc_passive);
   }
+  if (W->cfg.added_mass) aq_added_mass(m, d, (aqWater*)W);
 }
 
 mjPLUGIN_LIB_INIT(aquaevo_water) {

@@ -357,9 +357,15 @@ def reference_wrenches(
 def reference_qfrc(
     model: mujoco.MjModel, data: mujoco.MjData, config: WaterConfig | None = None
 ) -> np.ndarray:
-    """The generalized force (nv,) of :func:`reference_wrenches`, as the plugin adds it."""
+    """The generalized force (nv,) of :func:`reference_wrenches`, as the plugin adds it, and
+    with ``added_mass`` the added mass's forces but those in the accelerations (which the plugin
+    puts in the mass matrix: ``aquaevo.water.added_mass.reference_added_mass``)."""
     qfrc = np.zeros(model.nv)
     for b, wrench in enumerate(reference_wrenches(model, data, config)):
         if np.any(wrench):
             mujoco.mj_applyFT(model, data, wrench[:3], wrench[3:], data.xipos[b], b, qfrc)
+    if config is not None and config.added_mass:  # (its acceleration terms: in the mass matrix)
+        from aquaevo.water.added_mass import reference_added_mass
+
+        qfrc += reference_added_mass(model, data, config)[1]
     return qfrc

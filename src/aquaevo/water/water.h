@@ -16,6 +16,7 @@ typedef struct {
   int exclude_mask;     // bit g set: geoms of group g feel no water
   mjtNum skin_friction; // C_f of the tangential stress 1/2 rho C_f |u_t| u_t (0: none)
   int occlusion;        // 1: the parts of faces covered by another geom of the tree feel no water
+  int added_mass;       // 1: each body carries its geoms' added mass (Kirchhoff fluid)
 } aqConfig;
 
 typedef struct {
@@ -44,6 +45,7 @@ typedef struct {
   mjtNum cvol[3];       // centre of volume in the geom frame
   int tri_adr, tri_num; // mesh triangles in aqWater.tri
   int cover_adr, cover_num;  // its faces' covered parts in aqWater.cover, by face
+  mjtNum am[3], ai[3];  // added mass (kg) along and added inertia (kg m^2) about its axes
 } aqGeom;
 
 typedef struct {
@@ -54,6 +56,9 @@ typedef struct {
   aqTri* tri;
   int ncover;
   aqCover* cover;
+  mjtNum* scratch;      // added mass: (24 nv + 2 nv^2) numbers of work space
+  mjtNum* M_after;      // d->M as the last passive stage left it (nC)
+  int M_after_valid;
 } aqWater;
 
 // occlusion.c: the covered parts of every face at the rest pose (fills W->cover and each geom's
@@ -71,5 +76,13 @@ void aq_rect_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mj
 void aq_polygon_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
                          const mjtNum n[3], const mjtNum P[][2], int np, mjtNum sign,
                          const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
+
+// added_mass.c: the geom's added mass and inertia (fills am, ai); the refusals (mju_error) of a
+// PGS solver and of a simple body; the acceleration terms into d->M (factorised again) and the
+// rest into qfrc_passive
+void aq_added_mass_geom(const mjModel* m, aqGeom* g, mjtNum density);
+void aq_added_mass_refuse_pgs(const mjModel* m);
+void aq_added_mass_refuse_simple(const mjModel* m, int body);
+void aq_added_mass(const mjModel* m, mjData* d, aqWater* W);
 
 #endif  // AQUAEVO_WATER_WATER_H_
