@@ -24,6 +24,7 @@ configs = st.builds(
     drag=st.sampled_from(["pressure", "projected"]),
     skin_friction=st.sampled_from([0.0, 0.004, 0.02]),
     occlusion=st.booleans(),
+    added_mass=st.booleans(),
 )
 
 

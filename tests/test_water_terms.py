@@ -1,6 +1,7 @@
-"""The physical water's terms beside the paper's: occlusion (covered faces feel no water) and skin
-friction. Closed forms, invariants, the quadrature's stated error, bad config, and the paper's
-water left exactly as it was (the plugin against its twin on random models: test_plugin.py)."""
+"""The physical water's terms beside the paper's: occlusion (covered faces feel no water), skin
+friction and added mass. Closed forms, invariants, the quadrature's stated error, bad config, and
+the paper's water left exactly as it was (the plugin against its twin on random models:
+test_plugin.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,14 @@ from hypothesis import strategies as st
 from aquaevo.creature import EelDesign, FishDesign, FlatfishDesign
 from aquaevo.task.world import EpisodeSettings, build_world
 from aquaevo.water import WaterConfig, add_water, add_water_to_xml, reference_wrenches
-from aquaevo.water.checks import boxes_towed_face_to_face, plate_towed_edgewise
+from aquaevo.water.added_mass import ellipsoid_added_mass, reference_added_mass
+from aquaevo.water.checks import (
+    boxes_towed_face_to_face,
+    coasting_energy,
+    munk_moment,
+    plate_towed_edgewise,
+    sphere_released_with_added_mass,
+)
 from aquaevo.water.reference import face_covers, polygon_moments
 
 from conftest import BOX
@@ -36,8 +44,11 @@ def plate(size, q=(1, 0, 0, 0), config=None):
 def test_closed_forms_of_validate(drag):
     water = WaterConfig(drag=drag)
     for check in (plate_towed_edgewise(water), boxes_towed_face_to_face(water, True),
-                  boxes_towed_face_to_face(water, False)):
+                  boxes_towed_face_to_face(water, False), munk_moment(water),
+                  sphere_released_with_added_mass(water, 500.0, "up"),
+                  sphere_released_with_added_mass(water, 1500.0, "down")):
         assert check.passed and check.rel_error < 1e-12, check
+    assert coasting_energy(water).rel_error < 1e-8  # RK4 at 1 ms: truncation error only
 
 
 def test_skin_friction_of_a_plate_towed_in_its_plane_is_exact_and_linear_in_c_f():
@@ -172,3 +183,88 @@ def test_the_papers_water_keeps_its_models_and_bad_values_are_refused():
         'value="maybe"/>', 1)
     with pytest.raises(ValueError, match="'occlusion' must be 'true' or 'false', got 'maybe'"):
         mujoco.MjModel.from_xml_string(bad)
+
+
+def test_lamb_coefficients_of_known_shapes():
+    """Sphere: 1/2 rho V along every axis, no added inertia; thin disk of radius R: 8/3 rho R^3
+    across it and 16/45 rho R^5 about a diameter (Lamb 1932)."""
+    am, ai = ellipsoid_added_mass([0.1, 0.1, 0.1], 1000.0)
+    np.testing.assert_allclose(am, 0.5 * 1000.0 * 4 / 3 * np.pi * 0.1**3, rtol=1e-14)
+    assert np.all(ai == 0)
+    am, ai = ellipsoid_added_mass([1.0, 1.0, 1e-7], 1.0)
+    assert am[2] == pytest.approx(8 / 3, rel=1e-6) and ai[0] == pytest.approx(16 / 45, rel=1e-6)
+
+
+def _two_plates(config, quat=(1, 0, 0, 0)):
+    spec = mujoco.MjSpec()
+    spec.option.gravity = [0, -9.81, 0]
+    head = spec.worldbody.add_body(quat=list(quat))
+    head.add_freejoint()
+    head.add_geom(type=BOX, size=[0.1, 0.005, 0.04], density=900.0)
+    fin = head.add_body(pos=[-0.12, 0, 0])
+    fin.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], pos=[0.02, 0, 0])
+    fin.add_geom(type=BOX, size=[0.02, 0.004, 0.06], density=1100.0)
+    add_water(spec, config)
+    model = spec.compile()
+    return model, mujoco.MjData(model)
+
+
+@pytest.mark.parametrize("quat", [(1, 0, 0, 0), (0.9, 0.3, 0.2, 0.1)])
+def test_the_added_mass_is_in_the_mass_matrix_and_the_motion_follows_it(quat):
+    """The plugin's mass matrix is the dry one plus the twin's J^T A J; the accelerations solve
+    (M + M_a) qacc = every force but the added mass's acceleration terms; a lone rotated plate (no
+    longer 'simple') holds its coupled added mass."""
+    water = WaterConfig(added_mass=True)
+    model, data = _two_plates(water, quat)
+    dry, dry_data = _two_plates(WaterConfig(), quat)
+    rng = np.random.default_rng(3)
+    data.qvel[:] = dry_data.qvel[:] = rng.normal(size=model.nv)
+    mujoco.mj_forward(model, data)
+    mujoco.mj_forward(dry, dry_data)
+    full, full_dry = np.zeros((model.nv, model.nv)), np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    mujoco.mj_fullM(dry, dry_data, full_dry)
+    added, _ = reference_added_mass(model, data, water)
+    np.testing.assert_allclose(full, full_dry + added, rtol=0, atol=1e-14 * np.abs(full).max())
+    assert np.abs(added[:3, :3] - np.diag(np.diag(added[:3, :3]))).max() > 1e-4 or quat[0] == 1
+    force = data.qfrc_passive - data.qfrc_bias + data.qfrc_actuator
+    np.testing.assert_allclose(data.qacc, np.linalg.solve(full, force), rtol=1e-9, atol=1e-9)
+    # idempotent: again, and a passive stage without a new position stage
+    qacc = data.qacc.copy()
+    mujoco.mj_forward(model, data)
+    assert np.array_equal(qacc, data.qacc)
+    mujoco.mj_forwardSkip(model, data, mujoco.mjtStage.mjSTAGE_POS, 0)
+    assert np.array_equal(qacc, data.qacc)
+
+
+def test_added_mass_refuses_what_cannot_hold_it():
+    xml = ("<mujoco><option solver='{solver}'/><worldbody><body{simple}><freejoint/>"
+           "<geom type='box' size='.1 .01 .04'/></body></worldbody></mujoco>")
+    water = WaterConfig(added_mass=True)
+    ok = add_water_to_xml(xml.format(solver="Newton", simple=""), water)
+    assert 'simple="false"' in ok
+    mujoco.MjModel.from_xml_string(ok)
+    bare = ok.replace(' simple="false"', "")  # a model written by hand, without the mark
+    with pytest.raises(ValueError, match="is 'simple' to MuJoCo .* <body simple=.false.>"):
+        mujoco.MjData(mujoco.MjModel.from_xml_string(bare))
+    with pytest.raises(ValueError, match="added_mass needs MuJoCo's Newton or CG solver"):
+        mujoco.MjModel.from_xml_string(add_water_to_xml(xml.format(solver="PGS", simple=""),
+                                                        water))
+
+
+def test_the_servo_rule_sees_the_water_it_drives():
+    """With added mass each servo's kv is its wet effective inertia over tau: larger than the dry
+    one, and the servos still answer at tau in the water."""
+    from dataclasses import replace
+
+    from aquaevo.creature.base import servo_mode_rate
+
+    for creature in (FlatfishDesign(), EelDesign(), FishDesign()):
+        wet = EpisodeSettings(creature=creature, water=WaterConfig(added_mass=True))
+        dry = replace(wet, water=WaterConfig())
+        kv_wet = build_world(wet, brain=False).model.actuator_gainprm[:, 0]
+        kv_dry = build_world(dry, brain=False).model.actuator_gainprm[:, 0]
+        assert np.all(kv_wet > 1.05 * kv_dry)
+        model = build_world(wet, brain=False).model
+        rate = servo_mode_rate(model) * creature.motor_time_constant
+        assert 1.0 <= rate < 4.0  # the coupled chain's fastest mode, a few times 1 / tau

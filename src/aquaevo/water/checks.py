@@ -285,6 +285,80 @@ def boxes_towed_face_to_face(water: WaterConfig, occlusion: bool) -> Check:
     return _check(name, expected, _towed_force(spec, U), STATIC_TOL, "N")
 
 
+def sphere_released_with_added_mass(water: WaterConfig, density: float, name: str) -> Check:
+    """A sphere released from rest, drag off, added mass on: it accelerates at
+    (rho V - m) g / (m + rho V / 2) (its weight and buoyancy move its mass and half the water it
+    displaces); its speed after 0.5 s of RK4 at 1 ms."""
+    water = replace(water, added_mass=True, cd_sphere=0.0)
+    r, seconds = 0.05, 0.5
+    spec = _spec(water)
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0], density=density)
+    body.simple = 0  # (added after the water: add_water could not mark it)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=round(seconds / model.opt.timestep))
+    volume = 4.0 / 3.0 * np.pi * r**3
+    mass, water_mass = density * volume, water.density * volume
+    expected = (water_mass - mass) * GRAVITY / (mass + water_mass / 2) * seconds
+    return _check(name, expected, float(data.qvel[1]), 1e-9, "m/s")
+
+
+def munk_moment(water: WaterConfig) -> Check:
+    """A plate moving at incidence beta without turning feels the Munk moment -v x (A v), about
+    its normal of size U^2 sin(beta) cos(beta) (m_y - m_x), m the added masses along its axes
+    (those of its ellipsoid: aquaevo.water.added_mass), turning it broadside."""
+    from aquaevo.water.added_mass import geom_added_mass
+
+    water = replace(water, added_mass=True, cd_box=0.0)
+    U, beta = 0.5, 0.3
+    spec = _spec(water)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.01, 0.04], density=1000.0)
+    body.simple = 0
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qvel[:3] = U * np.array([np.cos(beta), np.sin(beta), 0.0])
+    mujoco.mj_forward(model, data)
+    am, _ = geom_added_mass(model, 0, water.density)
+    expected = -U**2 * np.sin(beta) * np.cos(beta) * (am[1] - am[0])
+    return _check("plate_munk_moment", float(expected), float(data.qfrc_passive[5]), STATIC_TOL,
+                  "N m")
+
+
+def coasting_energy(water: WaterConfig) -> Check:
+    """A hinged pair of plates coasting in still water, gravity and drag off, added mass on:
+    the kinetic energy of body and water, 1/2 qvel^T (M + M_a) qvel, is conserved (the
+    Kirchhoff forces do no work); its relative change over 1 s of RK4 at 1 ms."""
+    water = replace(water, added_mass=True, cd_box=0.0, skin_friction=0.0)
+    spec = _spec(water)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    head = spec.worldbody.add_body(quat=[0.9, 0.3, 0.2, 0.1])
+    head.add_freejoint()
+    head.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.005, 0.04], density=1000.0)
+    fin = head.add_body(pos=[-0.12, 0, 0])
+    fin.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], pos=[0.02, 0, 0])
+    fin.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.004, 0.06], density=1000.0)
+    for body in spec.bodies:
+        body.simple = 0
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qvel[:] = [0.3, -0.2, 0.1, 1.0, -0.5, 2.0, 3.0]
+
+    def energy() -> float:
+        mujoco.mj_forward(model, data)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, full)
+        return 0.5 * float(data.qvel @ full @ data.qvel)
+
+    e0 = energy()
+    mujoco.mj_step(model, data, nstep=1000)
+    return _check("coasting_energy_with_added_mass", e0, energy(), 1e-6, "J")
+
+
 def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
     """Every closed-form check, as thunks, for the water's own settings and both drag readings."""
     water = water or WaterConfig()
@@ -295,6 +369,10 @@ def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
         lambda: sphere_terminal(water, 900.0, "sphere_rising_terminal"),
         lambda: mesh_volume(water),
         lambda: mesh_neutral(water),
+        lambda: sphere_released_with_added_mass(water, 500.0, "sphere_rising_added_mass"),
+        lambda: sphere_released_with_added_mass(water, 1500.0, "sphere_sinking_added_mass"),
+        lambda: munk_moment(water),
+        lambda: coasting_energy(water),
     ]
     for w in readings:
         checks += [

@@ -452,11 +452,7 @@ static int aq_nstate(const mjModel* m, int instance) {
   // error names the problem at compile time rather than at mj_makeData
   aqConfig cfg;
   aq_read_config(m, instance, &cfg);
-  for (int i = 0; i < m->ngeom; i++) {
-    if (aq_geom_in_water(m, &cfg, i) && cfg.added_mass) {
-      aq_added_mass_refuse_simple(m, m->geom_bodyid[i]);
-    }
-  }
+  for (int i = 0; i < m->ngeom; i++) aq_geom_in_water(m, &cfg, i);
   if (cfg.added_mass) aq_added_mass_refuse_pgs(m);
   return 0;
 }
@@ -503,6 +499,8 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
     }
   }
   if (W->cfg.added_mass) {
+    // (the simple flags are set after the plugins' nstate: refused here, at mj_makeData)
+    for (int i = 0; i < W->ngeom; i++) aq_added_mass_refuse_simple(m, W->geom[i].body);
     for (int i = 0; i < W->ngeom; i++) aq_added_mass_geom(m, W->geom + i, W->cfg.density);
     W->scratch = (mjtNum*)calloc(24 * m->nv + 2 * m->nv * m->nv + 1, sizeof(mjtNum));
     W->M_after = (mjtNum*)calloc(m->nC + 1, sizeof(mjtNum));
