@@ -268,3 +268,15 @@ def test_the_servo_rule_sees_the_water_it_drives():
         model = build_world(wet, brain=False).model
         rate = servo_mode_rate(model) * creature.motor_time_constant
         assert 1.0 <= rate < 4.0  # the coupled chain's fastest mode, a few times 1 / tau
+
+
+def test_the_recipe_is_the_physical_water_and_sets_the_water_only():
+    """examples/water.toml: `aquaevo evolve --config examples/water.toml --creature NAME` is any
+    built-in in the physical water (the bench's physical water is the same)."""
+    import tomllib
+    from pathlib import Path
+
+    from aquaevo.water.config import PHYSICAL
+
+    doc = tomllib.loads((Path(__file__).parents[1] / "examples" / "water.toml").read_text())
+    assert set(doc) == {"water"} and doc["water"] == PHYSICAL

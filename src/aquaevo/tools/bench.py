@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -21,6 +22,7 @@ from aquaevo.evaluate import Evaluator
 from aquaevo.optim.factory import initial_sampler as experiment_sampler
 from aquaevo.optim.ga import GASettings
 from aquaevo.task.world import EpisodeSettings, build_spec, build_world
+from aquaevo.water.config import PHYSICAL
 
 # the keys of `aquaevo bench --json` (a contract)
 KEYS = (
@@ -28,7 +30,7 @@ KEYS = (
     "closed_loop_steps_per_s", "ratio_closed_loop_to_bare", "episodes_per_s", "threads",
     "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s", "bare_limit_seconds",
     "gymnasium_vector_steps_per_s", "gymnasium_sync_vector_steps_per_s",
-    "gymnasium_physics_limit_steps_per_s",
+    "gymnasium_physics_limit_steps_per_s", "physical_water_steps_per_s",
 )
 
 
@@ -151,6 +153,9 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
     models = {
         "bare": build_spec(settings, brain=False, water=False).compile(),
         "water": build_spec(settings, brain=False).compile(),
+        # the recipe's physical water (examples/water.toml) on the same body and motion
+        "physical": build_spec(replace(settings, water=replace(settings.water, **PHYSICAL)),
+                               brain=False).compile(),
         "builtin": _builtin_fluid_model(settings),
         "closed": build_world(settings).model,
     }
@@ -177,6 +182,7 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
     return {
         "bare_steps_per_s": rates["bare"],
         "water_steps_per_s": rates["water"],
+        "physical_water_steps_per_s": rates["physical"],
         "builtin_fluid_steps_per_s": rates["builtin"],
         "closed_loop_steps_per_s": rates["closed"],
         "ratio_closed_loop_to_bare": rates["closed"] / rates["bare"],
@@ -206,6 +212,8 @@ def format_bench(r: dict) -> str:
         "one recorded motion:",
         f"  bare (commands replayed, no water)     {rate('bare_steps_per_s')}",
         f"  water plugin (replayed)                {rate('water_steps_per_s')}",
+        f"  physical water (replayed)              {rate('physical_water_steps_per_s')}   "
+        f"({r['physical_water_steps_per_s'] / r['water_steps_per_s']:.2f} of the paper's)",
         f"  MuJoCo ellipsoid fluid + gravcomp      {rate('builtin_fluid_steps_per_s')}",
         f"  closed loop (water + brain plugin)     {rate('closed_loop_steps_per_s')}",
         f"  ratio closed loop / bare               {r['ratio_closed_loop_to_bare']:>12.2f}",

@@ -98,3 +98,8 @@ class WaterConfig:
     def to_mapping(self) -> dict[str, Any]:
         return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
                 for f in fields(self)}
+
+
+# the physical water of examples/water.toml (docs/water.md): the paper's, with occlusion, skin
+# friction (C_f = 0.01) and added mass
+PHYSICAL = {"occlusion": True, "skin_friction": 0.01, "added_mass": True}
