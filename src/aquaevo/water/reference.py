@@ -189,12 +189,14 @@ def _signed_area(p: np.ndarray) -> float:
 COVER_GAP = 1e-6  # m, as the plugin's
 
 
-def face_covers(model: mujoco.MjModel, config: WaterConfig) -> dict:
-    """The covered parts of every face at the rest pose (occlusion): {(geom, face): [(sign,
-    polygon (n, 2)), ...]} in the face coordinates of ``_geom_faces``. Built from MuJoCo's own
-    kinematics at qpos0 (the plugin composes the rest pose itself)."""
+def face_covers(model: mujoco.MjModel, config: WaterConfig,
+                qpos: np.ndarray | None = None, gap: float = COVER_GAP) -> dict:
+    """The covered parts of every face at the rest pose (occlusion), or at ``qpos``: {(geom,
+    face): [(sign, polygon (n, 2)), ...]} in the face coordinates of ``_geom_faces``. Built from
+    MuJoCo's own kinematics (the plugin composes the rest pose itself); ``gap`` (m): the plugin's,
+    or larger to count a face that a wedge thinner than that separates from a box as covered."""
     data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0
+    data.qpos[:] = model.qpos0 if qpos is None else qpos
     mujoco.mj_kinematics(model, data)
     geoms = list(_water_geoms(model, config))
     boxes = [g for g, kind in geoms if kind == "box"]
@@ -215,10 +217,9 @@ def face_covers(model: mujoco.MjModel, config: WaterConfig) -> dict:
                     for side in (1.0, -1.0):
                         if len(cover) == 0:
                             break
-                        x = origin + 2 * COVER_GAP * normal + cover[:, :1] * e1 \
-                            + cover[:, 1:] * e2
+                        x = origin + 2 * gap * normal + cover[:, :1] * e1 + cover[:, 1:] * e2
                         local = (x - pos) @ mat[:, i]
-                        cover = clip_polygon(cover, size[i] + COVER_GAP - side * local)
+                        cover = clip_polygon(cover, size[i] + gap - side * local)
                 if len(cover) >= 3 and polygon_moments(cover)[(0, 0)] > 1e-12:
                     covers.append((1.0, cover))
             pairs = []
