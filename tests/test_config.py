@@ -42,7 +42,8 @@ def test_water_config_refuses_bad_values(kwargs, message):
 
 
 def test_from_mapping_names_unknown_key():
-    with pytest.raises(ValueError, match=r"unknown key water\.densty; valid keys are: cd_box"):
+    with pytest.raises(ValueError,
+                       match=r"unknown key water\.densty; valid keys are: added_mass, cd_box"):
         WaterConfig.from_mapping({"densty": 1000.0})
     assert WaterConfig.from_mapping({"drag": "projected", "exclude_groups": [3]}) == WaterConfig(
         drag="projected", exclude_groups=(3,)

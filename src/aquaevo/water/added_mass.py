@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from aquaevo.water.config import WaterConfig
+from aquaevo.water.geoms import water_geoms
 
 BOX_TO_ELLIPSOID = 2 / math.sqrt(math.pi)  # a box's semi-axes: its half sizes times this
 
@@ -73,10 +74,8 @@ def reference_added_mass(model: mujoco.MjModel, data: mujoco.MjData,
                          config: WaterConfig) -> tuple[np.ndarray, np.ndarray]:
     """The added mass in joint space (nv, nv), J^T A J summed over bodies, and the rest of the
     Kirchhoff force as a generalized force (nv,), at ``data``'s positions and velocities."""
-    from aquaevo.water.reference import _water_geoms
-
     coefficients, by_body = {}, {}
-    for g, _ in _water_geoms(model, config):
+    for g, _ in water_geoms(model, config):
         coefficients[g] = geom_added_mass(model, g, config.density)
         by_body.setdefault(int(model.geom_bodyid[g]), []).append(g)
     nv = model.nv

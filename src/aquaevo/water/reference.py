@@ -12,16 +12,12 @@ import mujoco
 import numpy as np
 
 from aquaevo.water.config import WaterConfig
+from aquaevo.water.geoms import water_geoms
 
 # monomials s^p t^q with p + q <= 3, in the plugin's order
 MONOMIALS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2), (3, 0), (2, 1), (1, 2), (0, 3))
 _GL_X = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]) + 1.0) / 2.0  # 3-point Gauss on [0, 1]
 _GL_W = np.array([5.0, 8.0, 5.0]) / 18.0
-_SUPPORTED = {
-    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
-    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
-    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
-}
 
 
 def polygon_moments(poly: np.ndarray) -> dict[tuple[int, int], float]:
@@ -198,7 +194,7 @@ def face_covers(model: mujoco.MjModel, config: WaterConfig,
     data = mujoco.MjData(model)
     data.qpos[:] = model.qpos0 if qpos is None else qpos
     mujoco.mj_kinematics(model, data)
-    geoms = list(_water_geoms(model, config))
+    geoms = list(water_geoms(model, config))
     boxes = [g for g, kind in geoms if kind == "box"]
     out = {}
     for g, kind in geoms:
@@ -286,16 +282,6 @@ def mesh_volume_centroid(tris: np.ndarray) -> tuple[float, np.ndarray]:
     return float(volume), centroid
 
 
-def _water_geoms(model: mujoco.MjModel, config: WaterConfig):
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] == 0 or int(model.geom_group[g]) in config.exclude_groups:
-            continue
-        kind = _SUPPORTED.get(int(model.geom_type[g]))
-        if kind is None:
-            raise ValueError(f"geom {g} has a type the water does not model")
-        yield g, kind
-
-
 def reference_wrenches(
     model: mujoco.MjModel, data: mujoco.MjData, config: WaterConfig | None = None
 ) -> np.ndarray:
@@ -307,7 +293,7 @@ def reference_wrenches(
     rho = config.density
     kf = 0.5 * rho * config.skin_friction
     covers = face_covers(model, config) if config.occlusion else {}
-    for g, kind in _water_geoms(model, config):
+    for g, kind in water_geoms(model, config):
         b = model.geom_bodyid[g]
         ref = data.xipos[b]
         vel = np.zeros(6)
