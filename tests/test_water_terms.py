@@ -280,3 +280,23 @@ def test_the_recipe_is_the_physical_water_and_sets_the_water_only():
 
     doc = tomllib.loads((Path(__file__).parents[1] / "examples" / "water.toml").read_text())
     assert set(doc) == {"water"} and doc["water"] == PHYSICAL
+
+
+def test_the_physical_water_is_deterministic_across_threads_and_equals_a_serial_loop():
+    """The batch on 1 or 2 threads and a plain mj_step loop give the same bits (the added mass's
+    mass matrix lives in each simulation's own data)."""
+    from dataclasses import replace
+
+    from aquaevo.evaluate import Evaluator, evaluate_serial
+    from aquaevo.tools.gait import random_genomes
+    from aquaevo.water.config import PHYSICAL
+
+    base = EpisodeSettings(creature=EelDesign(), water=WaterConfig(**PHYSICAL))
+    settings = replace(base, task=replace(base.task, steps=120))
+    genomes = random_genomes(settings, count=3)
+    one = Evaluator(settings, threads=1).evaluate(genomes, reuse=False).fitness
+    two = Evaluator(settings, threads=2).evaluate(genomes, reuse=False).fitness
+    world = build_world(settings)
+    serial = np.array([evaluate_serial(g, world) for g in genomes])
+    assert one.tobytes() == two.tobytes() == serial.tobytes()
+    assert np.all(np.isfinite(one))
