@@ -5,7 +5,8 @@ gets R = r_max and Omega = omega_max (2 Hz), and the genome's phases phi_i = -i 
 running from head to tail. It is a point of the GA's own search space (no biases, the default
 brain). Prints, per creature, water and lag, the fitness over the motionless one; then `aquaevo
 analyze`'s measures of each creature's best lag. The waters (--waters): the paper's, the physical
-water of examples/water.toml, and MuJoCo's own ellipsoid fluid model (its added mass and
+water of examples/water.toml, each of its terms alone on the paper's (occlusion, friction,
+added_mass), and MuJoCo's own ellipsoid fluid model (its added mass and
 viscous-free quadratic drag on each geom's equivalent ellipsoid, with gravcomp standing in for
 buoyancy, as in `aquaevo bench`; for it only the fitness and the speed towards the light: the
 analysis rebuilds the world from the settings). With --json PATH every row is also written there.
@@ -37,6 +38,12 @@ def wave_genome(settings: EpisodeSettings, lag: float) -> np.ndarray:
     return np.concatenate([w1.ravel(), w2.ravel(), -lag * np.arange(n)])
 
 
+# the waters besides the paper's and MuJoCo's: the physical one, and each of its terms alone
+TERMS = {"physical": PHYSICAL, "occlusion": {"occlusion": True},
+         "friction": {"skin_friction": PHYSICAL["skin_friction"]},
+         "added_mass": {"added_mass": True}}
+
+
 def ellipsoid_world(settings: EpisodeSettings):
     """The world with MuJoCo's ellipsoid fluid model instead of the water plugin."""
     spec = build_spec(settings, water=False)
@@ -63,8 +70,8 @@ def main() -> None:
     for name in args.creatures.split(","):
         for water in args.waters.split(","):
             settings = EpisodeSettings(creature=creature_named(name))
-            if water == "physical":
-                settings = replace(settings, water=replace(settings.water, **PHYSICAL))
+            if water in TERMS:
+                settings = replace(settings, water=replace(settings.water, **TERMS[water]))
             world = ellipsoid_world(settings) if water == "mujoco" else None
             still = motionless_fitness(settings)
             genomes = np.stack([wave_genome(settings, lag) for lag in lags])
