@@ -250,6 +250,25 @@ def test_added_mass_refuses_what_cannot_hold_it():
     with pytest.raises(ValueError, match="added_mass needs MuJoCo's Newton or CG solver"):
         mujoco.MjModel.from_xml_string(add_water_to_xml(xml.format(solver="PGS", simple=""),
                                                         water))
+    other = ("<mujoco><option solver='Newton' {attrs}>{flags}</option><worldbody><body><freejoint/>"
+             "<geom type='box' size='.1 .01 .04'/></body></worldbody></mujoco>")
+    for attrs, flags, message in (("noslip_iterations='3'", "", "with the no-slip solver"),
+                                  ("", "<flag sleep='enable'/>", "with sleeping trees")):
+        bad = add_water_to_xml(other.format(attrs=attrs, flags=flags), water)
+        with pytest.raises(ValueError, match=message):
+            mujoco.MjData(mujoco.MjModel.from_xml_string(bad))
+
+
+def test_copied_data_keeps_its_added_mass_once():
+    """mj_copyData copies d->M with its added mass: a passive stage on the copy without a new
+    position stage must not add it again."""
+    model, data = _two_plates(WaterConfig(added_mass=True), (0.9, 0.3, 0.2, 0.1))
+    data.qvel[:] = np.arange(model.nv) * 0.1
+    mujoco.mj_forward(model, data)
+    copy = mujoco.MjData(model)
+    mujoco.mj_copyData(copy, model, data)
+    mujoco.mj_forwardSkip(model, copy, mujoco.mjtStage.mjSTAGE_POS, 0)
+    assert np.array_equal(copy.qacc, data.qacc)
 
 
 def test_the_servo_rule_sees_the_water_it_drives():

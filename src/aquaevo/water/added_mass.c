@@ -112,11 +112,20 @@ static void aq_body_added_mass(const mjModel* m, const mjData* d, const aqWater*
   }
 }
 
-void aq_added_mass_refuse_pgs(const mjModel* m) {
+void aq_added_mass_refuse_model(const mjModel* m) {
   if (m->opt.solver == mjSOL_PGS) {
     mju_error("aquaevo.water: added_mass needs MuJoCo's Newton or CG solver (the PGS solver "
               "builds its constraint projection before the passive stage and would not see the "
               "added mass); set <option solver=\"Newton\"/>");
+  }
+  if (m->opt.noslip_iterations > 0) {
+    mju_error("aquaevo.water: added_mass cannot be used with the no-slip solver "
+              "(noslip_iterations > 0): its constraint projection is built before the passive "
+              "stage and would not see the added mass; set noslip_iterations to 0");
+  }
+  if (m->opt.enableflags & mjENBL_SLEEP) {
+    mju_error("aquaevo.water: added_mass cannot be used with sleeping trees (enableflags "
+              "sleep): MuJoCo clears only the awake rows of the mass matrix; disable sleep");
   }
 }
 
@@ -135,7 +144,7 @@ void aq_added_mass_refuse_simple(const mjModel* m, int b) {
 void aq_added_mass(const mjModel* m, mjData* d, aqWater* W) {
   const int nv = m->nv;
   if (!nv || !W->ngeom) return;
-  aq_added_mass_refuse_pgs(m);
+  aq_added_mass_refuse_model(m);
   mjtNum* J = W->scratch;     // 6 x nv: jacp over jacr
   mjtNum* Jdot = J + 6 * nv;  // 6 x nv
   mjtNum* AJ = Jdot + 6 * nv; // 6 x nv

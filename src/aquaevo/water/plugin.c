@@ -453,14 +453,24 @@ static int aq_nstate(const mjModel* m, int instance) {
   aqConfig cfg;
   aq_read_config(m, instance, &cfg);
   for (int i = 0; i < m->ngeom; i++) aq_geom_in_water(m, &cfg, i);
-  if (cfg.added_mass) aq_added_mass_refuse_pgs(m);
+  if (cfg.added_mass) aq_added_mass_refuse_model(m);
   return 0;
 }
 
 static int aq_init(const mjModel* m, mjData* d, int instance) {
+  aqConfig cfg;
+  aq_read_config(m, instance, &cfg);
+  if (cfg.added_mass) {
+    // refused before anything is allocated (mju_error does not return); the simple flags are
+    // set after the plugins' nstate, so here, at mj_makeData
+    aq_added_mass_refuse_model(m);
+    for (int i = 0; i < m->ngeom; i++) {
+      if (aq_geom_in_water(m, &cfg, i)) aq_added_mass_refuse_simple(m, m->geom_bodyid[i]);
+    }
+  }
   aqWater* W = (aqWater*)calloc(1, sizeof(aqWater));
   if (!W) return -1;
-  aq_read_config(m, instance, &W->cfg);
+  W->cfg = cfg;
   int ntri = 0;
   for (int i = 0; i < m->ngeom; i++) {
     if (!aq_geom_in_water(m, &W->cfg, i)) continue;
@@ -499,8 +509,6 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
     }
   }
   if (W->cfg.added_mass) {
-    // (the simple flags are set after the plugins' nstate: refused here, at mj_makeData)
-    for (int i = 0; i < W->ngeom; i++) aq_added_mass_refuse_simple(m, W->geom[i].body);
     for (int i = 0; i < W->ngeom; i++) aq_added_mass_geom(m, W->geom + i, W->cfg.density);
     W->scratch = (mjtNum*)calloc(24 * m->nv + 2 * m->nv * m->nv + 1, sizeof(mjtNum));
     W->M_after = (mjtNum*)calloc(m->nC + 1, sizeof(mjtNum));
@@ -533,9 +541,17 @@ static void aq_destroy(mjData* d, int instance) {
 }
 
 static void aq_copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
-  (void)src;
   aq_destroy(dest, instance);
-  aq_init(m, dest, instance);  // all of its data derives from the model
+  if (aq_init(m, dest, instance)) {  // all of its data derives from the model...
+    mju_error("%s: out of memory while copying mjData", AQ_PLUGIN_NAME);
+  }
+  // ... but what the copied d->M already holds: its added mass, not to be added again
+  const aqWater* from = (const aqWater*)src->plugin_data[instance];
+  aqWater* to = (aqWater*)dest->plugin_data[instance];
+  if (from && to && from->M_after && to->M_after) {
+    memcpy(to->M_after, from->M_after, m->nC * sizeof(mjtNum));
+    to->M_after_valid = from->M_after_valid;
+  }
 }
 
 static void aq_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {

@@ -32,7 +32,8 @@ static inline void aq_polygon_moments(const mjtNum P[][2], int q, mjtNum M[10]) 
   for (int j = 0; j < 10; j++) M[j] = sign * S[j];
 }
 
-// the part of convex polygon P (n <= 4 vertices) where f = al + b1 s + b2 t >= 0, into Q
+// the part of convex polygon P (n vertices) where f = al + b1 s + b2 t >= 0, into Q (room for
+// n + 1: a convex polygon clipped by a line gains at most one vertex)
 static inline int aq_clip(const mjtNum P[][2], int n, mjtNum al, mjtNum b1, mjtNum b2, mjtNum Q[][2]) {
   int q = 0;
   for (int i = 0; i < n; i++) {

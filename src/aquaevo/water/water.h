@@ -77,11 +77,11 @@ void aq_polygon_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const
                          const mjtNum n[3], const mjtNum P[][2], int np, mjtNum sign,
                          const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
 
-// added_mass.c: the geom's added mass and inertia (fills am, ai); the refusals (mju_error) of a
-// PGS solver and of a simple body; the acceleration terms into d->M (factorised again) and the
+// added_mass.c: the geom's added mass and inertia (fills am, ai); the refusals (mju_error) of
+// what cannot see the added mass (PGS, no-slip, sleeping) and of a simple body; the acceleration terms into d->M (factorised again) and the
 // rest into qfrc_passive
 void aq_added_mass_geom(const mjModel* m, aqGeom* g, mjtNum density);
-void aq_added_mass_refuse_pgs(const mjModel* m);
+void aq_added_mass_refuse_model(const mjModel* m);
 void aq_added_mass_refuse_simple(const mjModel* m, int body);
 void aq_added_mass(const mjModel* m, mjData* d, aqWater* W);
 
