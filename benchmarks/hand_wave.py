@@ -24,7 +24,8 @@ import numpy as np
 from aquaevo.creature import creature_named
 from aquaevo.evaluate import Evaluator, record
 from aquaevo.measure.analysis import analyze, motionless_fitness
-from aquaevo.task.world import EpisodeSettings, build_spec, build_world
+from aquaevo.task.world import EpisodeSettings, build_world
+from aquaevo.tools.bench import builtin_fluid_spec
 from aquaevo.water.config import PHYSICAL
 
 
@@ -46,16 +47,8 @@ TERMS = {"physical": PHYSICAL, "occlusion": {"occlusion": True},
 
 def ellipsoid_world(settings: EpisodeSettings):
     """The world with MuJoCo's ellipsoid fluid model instead of the water plugin."""
-    spec = build_spec(settings, water=False)
-    spec.option.density = settings.water.density
-    spec.option.viscosity = 0.0
-    for body in spec.bodies:
-        if body.name.startswith("seg"):
-            body.gravcomp = 1.0
-    for geom in spec.geoms:
-        if geom.name.startswith(("box", "eye")):
-            geom.fluid_ellipsoid = 1.0
-    return replace(build_world(settings), model=spec.compile())
+    return replace(build_world(settings),
+                   model=builtin_fluid_spec(settings, brain=True).compile())
 
 
 def main() -> None:

@@ -41,8 +41,10 @@ def initial_genome(size: int, n_act: int, rng: np.random.Generator,
     return experiment_sampler(n_act, sigma)(rng, 1, size)[0]
 
 
-def _builtin_fluid_model(settings: EpisodeSettings) -> mujoco.MjModel:
-    spec = build_spec(settings, brain=False, water=False)
+def builtin_fluid_spec(settings: EpisodeSettings, *, brain: bool = False) -> mujoco.MjSpec:
+    """The world with MuJoCo's ellipsoid fluid model instead of the water plugin, gravcomp
+    standing in for the buoyancy it lacks."""
+    spec = build_spec(settings, brain=brain, water=False)
     spec.option.density = settings.water.density
     spec.option.viscosity = 0.0
     for body in spec.bodies:
@@ -51,7 +53,7 @@ def _builtin_fluid_model(settings: EpisodeSettings) -> mujoco.MjModel:
     for geom in spec.geoms:
         if geom.name.startswith(("box", "eye")):
             geom.fluid_ellipsoid = 1.0
-    return spec.compile()
+    return spec
 
 
 def record_commands(settings: EpisodeSettings, genome: np.ndarray) -> np.ndarray:
@@ -156,7 +158,7 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         # the recipe's physical water (examples/water.toml) on the same body and motion
         "physical": build_spec(replace(settings, water=replace(settings.water, **PHYSICAL)),
                                brain=False).compile(),
-        "builtin": _builtin_fluid_model(settings),
+        "builtin": builtin_fluid_spec(settings).compile(),
         "closed": build_world(settings).model,
     }
     rates = dict.fromkeys(models, 0.0)

@@ -457,6 +457,16 @@ static int aq_nstate(const mjModel* m, int instance) {
   return 0;
 }
 
+static void aq_free(aqWater* W) {
+  if (!W) return;
+  free(W->geom);
+  free(W->tri);
+  free(W->cover);
+  free(W->scratch);
+  free(W->M_after);
+  free(W);
+}
+
 static int aq_init(const mjModel* m, mjData* d, int instance) {
   aqConfig cfg;
   aq_read_config(m, instance, &cfg);
@@ -480,9 +490,7 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
   W->geom = (aqGeom*)calloc(W->ngeom ? W->ngeom : 1, sizeof(aqGeom));
   W->tri = (aqTri*)calloc(ntri ? ntri : 1, sizeof(aqTri));
   if (!W->geom || !W->tri) {
-    free(W->geom);
-    free(W->tri);
-    free(W);
+    aq_free(W);
     return -1;
   }
   int ng = 0;
@@ -515,12 +523,7 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
   }
   if ((W->cfg.occlusion && aq_find_covers(m, W)) ||
       (W->cfg.added_mass && (!W->scratch || !W->M_after))) {
-    free(W->geom);
-    free(W->tri);
-    free(W->cover);
-    free(W->scratch);
-    free(W->M_after);
-    free(W);
+    aq_free(W);
     return -1;
   }
   d->plugin_data[instance] = (uintptr_t)W;
@@ -528,15 +531,7 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
 }
 
 static void aq_destroy(mjData* d, int instance) {
-  aqWater* W = (aqWater*)d->plugin_data[instance];
-  if (W) {
-    free(W->geom);
-    free(W->tri);
-    free(W->cover);
-    free(W->scratch);
-    free(W->M_after);
-    free(W);
-  }
+  aq_free((aqWater*)d->plugin_data[instance]);
   d->plugin_data[instance] = 0;
 }
 
