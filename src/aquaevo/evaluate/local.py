@@ -32,6 +32,14 @@ def warned(data: mujoco.MjData) -> bool:
     return any(data.warning[int(w)].number for w in _BAD_WARNINGS)
 
 
+def batch_warned(batch: mj_batch.Batch) -> np.ndarray:
+    """(nsim,) bool: MuJoCo flagged a bad qpos, qvel or qacc in each simulation of ``batch``."""
+    out = np.zeros(batch.nsim, bool)
+    for w in _BAD_WARNINGS:
+        out |= np.asarray(batch.warning)[:, int(w), 1] > 0
+    return out
+
+
 @dataclass(frozen=True)
 class Evaluation:
     fitness: np.ndarray  # (P,) eq. (4), +inf where diverged
@@ -111,11 +119,8 @@ class Evaluator:
         state = batch.bind("plugin_state")[:, self.world.brain_state]
         fitness = state[:, self._slices["fitness"]].copy()
         flagged = state[:, self._slices["diverged"]] != 0
-        flagged_bad = np.zeros(n, bool)
-        for w in _BAD_WARNINGS:
-            flagged_bad |= np.asarray(batch.warning)[:, int(w), 1] > 0
         qpos = batch.bind("qpos")
-        diverged = failed | flagged | flagged_bad | ~np.isfinite(fitness) | \
+        diverged = failed | flagged | batch_warned(batch) | ~np.isfinite(fitness) | \
             ~np.all(np.isfinite(qpos), axis=1)
         return np.where(diverged, np.inf, fitness), diverged
 

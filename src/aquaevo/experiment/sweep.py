@@ -28,6 +28,7 @@ from aquaevo.experiment.run import evolve
 from aquaevo.experiment.rundir import (
     CONFIG,
     HISTORY,
+    load_elite,
     read_history,
     saved_settings,
     settings_difference,
@@ -109,7 +110,6 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
     analysis = run_dir / ANALYSIS
     elite = run_dir / "elite.npz"
     if not analysis.exists() or analysis.stat().st_mtime < elite.stat().st_mtime:
-        from aquaevo.experiment.rundir import load_elite
         from aquaevo.measure.analysis import analyze
 
         settings = saved_settings(run_dir)

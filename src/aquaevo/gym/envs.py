@@ -41,6 +41,7 @@ from mujoco import batch as mj_batch
 
 from aquaevo.brain.reference import state_slices
 from aquaevo.evaluate import light_mocap
+from aquaevo.evaluate.local import batch_warned, warned
 from aquaevo.task.world import EpisodeSettings, build_world
 
 EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
@@ -70,14 +71,6 @@ def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
         raise ValueError(f"settings['creature']['kind'] is {kind!r}, but this environment's "
                          f"creature is {creature!r}; make the id of that creature instead")
     return settings_from_dict(doc).episode
-
-
-_BAD = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
-        mujoco.mjtWarning.mjWARN_BADQPOS)
-
-
-def _warned(data: mujoco.MjData) -> bool:
-    return any(data.warning[int(w)].number for w in _BAD)
 
 
 def _phases(phases, n: int) -> np.ndarray:
@@ -213,7 +206,7 @@ class AquaevoEnv(gymnasium.Env):
         st = self._state()
         dist = float(st[task.slices["dist"]])
         diverged = (failed or bool(st[task.slices["diverged"]]) or not math.isfinite(dist)
-                    or _warned(data))
+                    or warned(data))
         reward = -dist if math.isfinite(dist) else -DIVERGED_REWARD
         return (self._obs(), reward, diverged, self.t >= task.steps and not diverged,
                 {"distance": dist, "diverged": diverged})
@@ -338,11 +331,8 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
             self.t[live] += 1
             st = self._state()
             dist = st[:, task.slices["dist"]]
-            warned = np.zeros(self.num_envs, bool)
-            for w in _BAD:
-                warned |= np.asarray(batch.warning)[:, int(w), 1] > 0
             diverged = ((st[:, task.slices["diverged"]] != 0) | ~np.isfinite(dist) | failed
-                        | warned)
+                        | batch_warned(batch))
             reward[live] = np.where(np.isfinite(dist[live]), -dist[live], -DIVERGED_REWARD)
             terminated[live] = diverged[live]
             truncated[live] = (self.t[live] >= task.steps) & ~diverged[live]

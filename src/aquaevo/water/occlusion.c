@@ -67,13 +67,7 @@ static int aq_clip_in_place(mjtNum P[][2], int np, mjtNum al, mjtNum b1, mjtNum 
   return q;
 }
 
-typedef struct {
-  mjtNum c[3], e1[3], e2[3], n[3];  // face origin and axes, geom frame
-  mjtNum P[4][2];                   // the face polygon in (e1, e2)
-  int np;
-} aqFace;
-
-static int aq_faces_of(const aqWater* W, const mjModel* m, const aqGeom* g, int f, aqFace* out) {
+int aq_face_of(const aqWater* W, const mjModel* m, const aqGeom* g, int f, aqFace* out) {
   memset(out, 0, sizeof(*out));
   if (g->type == mjGEOM_BOX) {
     const mjtNum* size = m->geom_size + 3 * g->geom;
@@ -191,7 +185,7 @@ int aq_find_covers(const mjModel* m, aqWater* W) {
     int nface = A->type == mjGEOM_BOX ? 6 : A->tri_num;
     for (int f = 0; f < nface; f++) {
       aqFace F;
-      if (!aq_faces_of(W, m, A, f, &F)) continue;
+      if (!aq_face_of(W, m, A, f, &F)) continue;
       int first = W->ncover;
       for (int b = 0; b < W->ngeom; b++) {
         const aqGeom* B = W->geom + b;

@@ -293,32 +293,19 @@ static void aq_box_pressure(mjtNum k, const mjtNum size[3], const mjtNum ul[3],
 static void aq_geom_friction(const aqWater* W, const mjModel* m, const aqGeom* g, mjtNum kf,
                              const mjtNum ul[3], const mjtNum wl[3], mjtNum Fl[3], mjtNum Tl[3]) {
   const aqCover* cov = W->cover + g->cover_adr;
-  const mjtNum* size = m->geom_size + 3 * g->geom;
-  static const mjtNum axis[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   int nface = g->type == mjGEOM_BOX ? 6 : g->tri_num;
   for (int f = 0; f < nface; f++) {
-    mjtNum c[3] = {0, 0, 0}, n[3] = {0, 0, 0};
-    const mjtNum *e1, *e2;
-    if (g->type == mjGEOM_BOX) {
-      int ax = f / 2, sgn = f % 2 ? 1 : -1, i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
-      c[ax] = sgn * size[ax];
-      n[ax] = sgn;
-      e1 = axis[i1];
-      e2 = axis[i2];
-      aq_rect_friction(kf, c, e1, e2, n, size[i1], size[i2], ul, wl, Fl, Tl);
+    aqFace F;
+    if (!aq_face_of(W, m, g, f, &F)) continue;
+    if (g->type == mjGEOM_BOX) {  // the centred rectangle [-a, a] x [-h, h]
+      aq_rect_friction(kf, F.c, F.e1, F.e2, F.n, F.P[2][0], F.P[2][1], ul, wl, Fl, Tl);
     } else {
-      const aqTri* t = W->tri + g->tri_adr + f;
-      if (t->p1x == 0) continue;
-      v_copy(c, t->v0);
-      v_copy(n, t->n);
-      e1 = t->e1;
-      e2 = t->e2;
-      mjtNum P[3][2] = {{0, 0}, {t->p1x, 0}, {t->p2x, t->p2y}};
-      aq_polygon_friction(kf, c, e1, e2, n, (const mjtNum(*)[2])P, 3, 1, ul, wl, Fl, Tl);
+      aq_polygon_friction(kf, F.c, F.e1, F.e2, F.n, (const mjtNum(*)[2])F.P, F.np, 1, ul, wl,
+                          Fl, Tl);
     }
     for (int i = 0; i < g->cover_num; i++) {
       if (cov[i].face != f) continue;
-      aq_polygon_friction(kf, c, e1, e2, n, (const mjtNum(*)[2])cov[i].P, cov[i].np,
+      aq_polygon_friction(kf, F.c, F.e1, F.e2, F.n, (const mjtNum(*)[2])cov[i].P, cov[i].np,
                           -cov[i].sign, ul, wl, Fl, Tl);
     }
   }

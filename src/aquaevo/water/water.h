@@ -61,6 +61,16 @@ typedef struct {
   int M_after_valid;
 } aqWater;
 
+// one face of a box (f = 2 axis + (side > 0)) or mesh triangle (f its index), geom frame
+typedef struct {
+  mjtNum c[3], e1[3], e2[3], n[3];  // face origin and axes, geom frame
+  mjtNum P[4][2];                   // the face polygon in (e1, e2)
+  int np;
+} aqFace;
+
+// occlusion.c: face f of geom g (0 for a degenerate triangle, which has none)
+int aq_face_of(const aqWater* W, const mjModel* m, const aqGeom* g, int f, aqFace* out);
+
 // occlusion.c: the covered parts of every face at the rest pose (fills W->cover and each geom's
 // cover_adr, cover_num); returns 0, or -1 when out of memory
 int aq_find_covers(const mjModel* m, aqWater* W);
