@@ -25,6 +25,7 @@ configs = st.builds(
     skin_friction=st.sampled_from([0.0, 0.004, 0.02]),
     occlusion=st.booleans(),
     added_mass=st.booleans(),
+    shedding=st.booleans(),
 )
 
 

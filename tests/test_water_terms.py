@@ -20,9 +20,10 @@ from aquaevo.water.checks import (
     coasting_energy,
     munk_moment,
     plate_towed_edgewise,
+    slender_plate,
     sphere_released_with_added_mass,
 )
-from aquaevo.water.reference import face_covers, polygon_moments
+from aquaevo.water.reference import face_covers, polygon_moments, shed_masses
 
 from conftest import BOX
 
@@ -48,6 +49,9 @@ def test_closed_forms_of_validate(drag):
                   sphere_released_with_added_mass(water, 500.0, "up"),
                   sphere_released_with_added_mass(water, 1500.0, "down")):
         assert check.passed and check.rel_error < 1e-12, check
+    for quantity, error in (("lift", 2.03e-4), ("drag", 2.54e-4)):  # the O(alpha^2) of 1 deg
+        check = slender_plate(water, quantity)
+        assert check.passed and check.rel_error == pytest.approx(error, rel=0.01), check
     assert coasting_energy(water).rel_error < 1e-8  # RK4 at 1 ms: truncation error only
 
 
@@ -177,6 +181,9 @@ def test_the_papers_water_keeps_its_models_and_bad_values_are_refused():
         WaterConfig(skin_friction=-0.1)
     with pytest.raises(ValueError, match="water.occlusion must be true or false"):
         WaterConfig(occlusion="yes")
+    with pytest.raises(ValueError, match="water.shedding must be true or false"):
+        WaterConfig(shedding=1)
+    assert "shedding" not in xml
     bad = add_water_to_xml("<mujoco><worldbody><body><freejoint/><geom type='box' "
                            "size='.1 .1 .1'/></body></worldbody></mujoco>").replace(
         '<instance name="water">', '<instance name="water"><config key="occlusion" '
@@ -319,3 +326,81 @@ def test_the_physical_water_is_deterministic_across_threads_and_equals_a_serial_
     serial = np.array([evaluate_serial(g, world) for g in genomes])
     assert one.tobytes() == two.tobytes() == serial.tobytes()
     assert np.all(np.isfinite(one))
+
+
+@settings(max_examples=80, deadline=None)
+@given(size=size3, v=vec3, w=vec3)
+def test_shedding_never_adds_energy(size, v, w):
+    """Each trailing edge's power is -s m w^2 u / 2 <= 0: the wake takes energy, never gives it."""
+    water = WaterConfig(shedding=True, cd_box=0.0)
+    model, data = plate(size, config=water)
+    data.qvel[:3], data.qvel[3:] = v, w
+    mujoco.mj_forward(model, data)
+    assert data.qfrc_passive @ data.qvel <= 1e-15
+
+
+def _face_to_face(water):
+    """The front box and a smaller rear box hinged behind it, touching face to face."""
+    spec = mujoco.MjSpec()
+    spec.option.gravity = [0, 0, 0]
+    front, rear = (0.1, 0.04, 0.01), (0.08, 0.03, 0.008)
+    head = spec.worldbody.add_body()
+    head.add_freejoint()
+    head.add_geom(type=BOX, size=list(front), density=1000.0)
+    tail = head.add_body(pos=[-(front[0] + rear[0]), 0, 0])
+    tail.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], pos=[rear[0], 0, 0])
+    tail.add_geom(type=BOX, size=list(rear), density=1000.0)
+    add_water(spec, water)
+    model = spec.compile()
+    return model, mujoco.MjData(model), front, rear
+
+
+def test_trailing_edges_are_where_the_body_ends():
+    """Of two boxes face to face, the rear one's front face is covered whole and sheds nothing;
+    the front one's rear face sheds only the span the rear box does not continue, pi/4 rho
+    (b_front^2 - b_rear^2); the rear box's rear face sheds its whole span; the same with
+    occlusion off (a trailing edge is where the body ends, whatever the drag's faces)."""
+    for occlusion in (False, True):
+        water = WaterConfig(shedding=True, occlusion=occlusion, cd_box=0.0)
+        model, data, front, rear = _face_to_face(water)
+        shed = shed_masses(model, water, face_covers(model, water))
+        k = np.pi / 4 * water.density
+        # faces 2 axis + (side > 0): x- is the rear (0), x+ the front (1); the thin axis is z,
+        # the span across it y
+        # (a cover reaches 1e-6 m past the box that makes it: occlusion's contact gap)
+        assert shed[(0, 0)] == pytest.approx(k * ((2 * front[1]) ** 2 - (2 * rear[1]) ** 2),
+                                             rel=1e-4)
+        assert (1, 1) not in shed
+        assert shed[(1, 0)] == pytest.approx(k * (2 * rear[1]) ** 2, rel=1e-9)
+        assert shed[(0, 1)] == pytest.approx(k * (2 * front[1]) ** 2, rel=1e-9)
+        # the tips (faces across y) shed with the span along x
+        assert shed[(1, 2)] == shed[(1, 3)] == pytest.approx(k * (2 * rear[0]) ** 2, rel=1e-9)
+        # moving forward with a sideways drift, the plugin applies them as its twin does
+        data.qvel[:3] = [0.4, 0.0, 0.1]
+        data.qvel[6] = 1.5
+        mujoco.mj_forward(model, data)
+        want = np.zeros(model.nv)
+        for b, wrench in enumerate(reference_wrenches(model, data, water)):
+            mujoco.mj_applyFT(model, data, wrench[:3], wrench[3:], data.xipos[b], b, want)
+        np.testing.assert_allclose(data.qfrc_passive, want, rtol=1e-12, atol=1e-15)
+        assert np.abs(want).max() > 1e-3
+
+
+def test_a_small_wave_makes_elongated_body_theorys_thrust():
+    """benchmarks/ebt_thrust.py: the eel towed at U while its hinges hold a small travelling
+    wave. The added mass alone makes no mean thrust (periodic fluid impulse); with shedding the
+    mean thrust is Lighthill's 1/2 m(L) <h_t^2 - U^2 h_x^2> within 1 %."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    try:
+        import ebt_thrust
+    finally:
+        sys.path.pop(0)
+    for amplitude, speed in ((0.01, 0.3), (0.02, 1.0)):
+        kirchhoff = ebt_thrust.mean_thrust(ebt_thrust.ADDED_MASS, amplitude, speed)
+        shed = ebt_thrust.mean_thrust(ebt_thrust.SHEDDING, amplitude, speed)
+        assert shed["ebt"] > 0 and shed["tail_flow_angle_deg"] < 20
+        assert abs(kirchhoff["thrust"]) < 0.02 * shed["ebt"]
+        assert shed["thrust"] == pytest.approx(shed["ebt"], rel=0.01)

@@ -359,6 +359,34 @@ def coasting_energy(water: WaterConfig) -> Check:
     return _check("coasting_energy_with_added_mass", e0, energy(), 1e-6, "J")
 
 
+def slender_plate(water: WaterConfig, quantity: str) -> Check:
+    """Shedding: a thin plate (chord c, span b, AR = b / c = 4) towed along its chord at U at a
+    small incidence alpha (1 deg), every other term off, has the lift and induced drag of Jones's
+    slender wing (1946): C_L = pi AR alpha / 2, i.e. L = pi/4 rho b^2 U^2 alpha, and D = L alpha /
+    2 (its trailing edge sheds the water's momentum; the leading-edge suction included). The
+    model's own answers differ from these first-order ones by O(alpha^2): 2e-4 (lift) and 2.5e-4
+    (drag) at 1 deg."""
+    water = replace(water, shedding=True, added_mass=False, cd_box=0.0, skin_friction=0.0)
+    c, b, t, U, alpha = 0.05, 0.2, 0.002, 0.5, math.radians(1.0)
+    spec = _spec(water)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[c / 2, t / 2, b / 2], density=1000.0)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    direction = np.array([math.cos(alpha), math.sin(alpha), 0.0])  # its normal is y
+    data.qvel[:3] = U * direction
+    mujoco.mj_forward(model, data)
+    force = data.qfrc_passive[:3]
+    lift = float(force @ np.array([math.sin(alpha), -math.cos(alpha), 0.0]))
+    jones = math.pi / 4 * water.density * b**2 * U**2 * alpha
+    if quantity == "lift":
+        return _check("slender_plate_lift_jones", jones, lift, 5e-4, "N")
+    return _check("slender_plate_induced_drag_jones", jones * alpha / 2,
+                  -float(force @ direction), 5e-4, "N")
+
+
 def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
     """Every closed-form check, as thunks, for the water's own settings and both drag readings."""
     water = water or WaterConfig()
@@ -373,6 +401,8 @@ def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
         lambda: sphere_released_with_added_mass(water, 1500.0, "sphere_sinking_added_mass"),
         lambda: munk_moment(water),
         lambda: coasting_energy(water),
+        lambda: slender_plate(water, "lift"),
+        lambda: slender_plate(water, "drag"),
     ]
     for w in readings:
         checks += [

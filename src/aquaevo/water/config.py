@@ -38,6 +38,9 @@ class WaterConfig:
     # every body carries the water's added mass and inertia of its geoms, with the Kirchhoff
     # forces (false: none, the paper's; docs/water.md, "Added mass"); needs the Newton or CG solver
     added_mass: bool = False
+    # every box's trailing edges shed the water's lateral momentum into the wake: Lighthill's
+    # reactive thrust, a slender fin's lift (false: none, the paper's; docs/water.md, "Shedding")
+    shedding: bool = False
 
     def __post_init__(self) -> None:
         for name in ("density", "cd_sphere", "cd_box", "cd_mesh", "skin_friction"):
@@ -47,7 +50,7 @@ class WaterConfig:
             if not math.isfinite(value) or value < 0:
                 raise ValueError(f"water.{name} must be a finite number >= 0, got {value!r}")
             object.__setattr__(self, name, float(value))
-        for name in ("occlusion", "added_mass"):
+        for name in ("occlusion", "added_mass", "shedding"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"water.{name} must be true or false, got "
                                  f"{getattr(self, name)!r}")
@@ -78,6 +81,7 @@ class WaterConfig:
             "skin_friction": repr(self.skin_friction) if self.skin_friction else "",
             "occlusion": "true" if self.occlusion else "",
             "added_mass": "true" if self.added_mass else "",
+            "shedding": "true" if self.shedding else "",
         }
 
     def drag_coefficient(self, geom_type: str) -> float:
@@ -101,5 +105,5 @@ class WaterConfig:
 
 
 # the physical water of examples/water.toml (docs/water.md): the paper's, with occlusion, skin
-# friction (C_f = 0.01) and added mass
-PHYSICAL = {"occlusion": True, "skin_friction": 0.01, "added_mass": True}
+# friction (C_f = 0.01), added mass and shedding
+PHYSICAL = {"occlusion": True, "skin_friction": 0.01, "added_mass": True, "shedding": True}

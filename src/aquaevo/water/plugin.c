@@ -28,7 +28,7 @@
 
 static const char* const aq_attributes[] = {
   "density", "cd_sphere", "cd_box", "cd_mesh", "drag", "exclude_groups", "skin_friction",
-  "occlusion", "added_mass",
+  "occlusion", "added_mass", "shedding",
 };
 #define AQ_NATTRIBUTE ((int)(sizeof(aq_attributes) / sizeof(aq_attributes[0])))
 
@@ -80,6 +80,7 @@ static void aq_read_config(const mjModel* m, int instance, aqConfig* cfg) {
   cfg->skin_friction = aq_config_number(m, instance, "skin_friction", 0);
   cfg->occlusion = aq_config_bool(m, instance, "occlusion");
   cfg->added_mass = aq_config_bool(m, instance, "added_mass");
+  cfg->shedding = aq_config_bool(m, instance, "shedding");
 
   cfg->exclude_mask = 0;
   const char* s = aq_config_str(m, instance, "exclude_groups");
@@ -303,7 +304,7 @@ static void aq_geom_friction(const aqWater* W, const mjModel* m, const aqGeom* g
       aq_polygon_friction(kf, F.c, F.e1, F.e2, F.n, (const mjtNum(*)[2])F.P, F.np, 1, ul, wl,
                           Fl, Tl);
     }
-    for (int i = 0; i < g->cover_num; i++) {
+    for (int i = 0; W->cfg.occlusion && i < g->cover_num; i++) {
       if (cov[i].face != f) continue;
       aq_polygon_friction(kf, F.c, F.e1, F.e2, F.n, (const mjtNum(*)[2])cov[i].P, cov[i].np,
                           -cov[i].sign, ul, wl, Fl, Tl);
@@ -333,10 +334,11 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
     v_add(F, Fb);
     v_add(T, tmp);
   }
-  if (k == 0 && kf == 0) return;
+  int shed = W->cfg.shedding && g->type == mjGEOM_BOX;
+  if (k == 0 && kf == 0 && !shed) return;
 
   const aqCover* cov = W->cover + g->cover_adr;
-  int ncov = g->cover_num;
+  int ncov = W->cfg.occlusion ? g->cover_num : 0;  // (shedding finds them without occlusion)
   mjtNum u[3], Fg[3] = {0, 0, 0};
   aq_point_velocity(m, d, g->body, xpos, u);
   if (g->type == mjGEOM_SPHERE) {
@@ -373,6 +375,7 @@ static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, 
       }
     }
     if (kf > 0) aq_geom_friction(W, m, g, kf, ul, wl, Fl, Tl);
+    if (shed) aq_shedding(m, g, ul, wl, Fl, Tl);
     v_mat(Fg, R, Fl);
     v_mat(Tg, R, Tl);
     v_add(T, Tg);
@@ -508,11 +511,12 @@ static int aq_init(const mjModel* m, mjData* d, int instance) {
     W->scratch = (mjtNum*)calloc(24 * m->nv + 2 * m->nv * m->nv + 1, sizeof(mjtNum));
     W->M_after = (mjtNum*)calloc(m->nC + 1, sizeof(mjtNum));
   }
-  if ((W->cfg.occlusion && aq_find_covers(m, W)) ||
+  if (((W->cfg.occlusion || W->cfg.shedding) && aq_find_covers(m, W)) ||
       (W->cfg.added_mass && (!W->scratch || !W->M_after))) {
     aq_free(W);
     return -1;
   }
+  if (W->cfg.shedding) aq_shedding_setup(m, W);
   d->plugin_data[instance] = (uintptr_t)W;
   return 0;
 }

@@ -282,6 +282,44 @@ def mesh_volume_centroid(tris: np.ndarray) -> tuple[float, np.ndarray]:
     return float(volume), centroid
 
 
+def shed_masses(model: mujoco.MjModel, config: WaterConfig, covers: dict) -> dict:
+    """Shedding: each box end face's shed added mass per length (kg/m), {(geom, face): m}, faces
+    in the plugin's order: pi/4 rho (b^2 - c^2), b the face's span across the box's thinnest axis
+    and c the span of the parts of it that ``covers`` (those of :func:`face_covers`) cover."""
+    out = {}
+    for g, kind in water_geoms(model, config):
+        if kind != "box":
+            continue
+        size = model.geom_size[g]
+        thin = int(np.argmin(size))  # (the first of equal sizes, as the plugin)
+        for face in range(6):
+            ax = face // 2
+            if ax == thin:
+                continue
+            b = 3 - ax - thin
+            k = 0 if b == (ax + 1) % 3 else 1
+            parts = [p[:, k] for sign, p in covers.get((g, face), ()) if sign > 0]
+            gone = float(np.ptp(np.concatenate(parts))) if parts else 0.0
+            span = 2.0 * size[b]
+            if span > gone:
+                out[(g, face)] = np.pi / 4.0 * config.density * (span**2 - gone**2)
+    return out
+
+
+def shedding_force(m: float, face_normal: np.ndarray, plate_normal: np.ndarray,
+                   velocity: np.ndarray) -> np.ndarray:
+    """Lighthill's tail force on an end face with outward normal ``face_normal``, of a plate with
+    normal ``plate_normal``, whose centre moves at ``velocity`` relative to the water:
+    s m w (w/2 tau - u n), tau = -face_normal, u = -V . face_normal (> 0 where the flow leaves
+    the plate there, else no force), w = V . n, s = min(1, u / |w|)."""
+    u = -float(velocity @ face_normal)
+    if u <= 0.0:
+        return np.zeros(3)
+    w = float(velocity @ plate_normal)
+    smw = m * min(abs(w), u) * np.sign(w)
+    return smw * (-0.5 * w * face_normal - u * plate_normal)
+
+
 def reference_wrenches(
     model: mujoco.MjModel, data: mujoco.MjData, config: WaterConfig | None = None
 ) -> np.ndarray:
@@ -292,7 +330,9 @@ def reference_wrenches(
     gravity_on = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
     rho = config.density
     kf = 0.5 * rho * config.skin_friction
-    covers = face_covers(model, config) if config.occlusion else {}
+    found = face_covers(model, config) if config.occlusion or config.shedding else {}
+    covers = found if config.occlusion else {}
+    shed = shed_masses(model, config, found) if config.shedding else {}
     for g, kind in water_geoms(model, config):
         b = model.geom_bodyid[g]
         ref = data.xipos[b]
@@ -334,6 +374,10 @@ def reference_wrenches(
                                          ref, cov)
                     force += f
                     torque += t
+                if (g, face) in shed:
+                    thin = data.geom_xmat[g].reshape(3, 3)[:, int(np.argmin(size))]
+                    add(shedding_force(shed[(g, face)], normal, thin, rel_velocity(origin)),
+                        np.zeros(3), origin)
         if gravity_on:
             add(-rho * volume * model.opt.gravity, np.zeros(3), centre)
         out[b, :3] += force

@@ -17,6 +17,7 @@ typedef struct {
   mjtNum skin_friction; // C_f of the tangential stress 1/2 rho C_f |u_t| u_t (0: none)
   int occlusion;        // 1: the parts of faces covered by another geom of the tree feel no water
   int added_mass;       // 1: each body carries its geoms' added mass (Kirchhoff fluid)
+  int shedding;         // 1: the boxes' trailing edges shed the water's lateral momentum
 } aqConfig;
 
 typedef struct {
@@ -46,6 +47,8 @@ typedef struct {
   int tri_adr, tri_num; // mesh triangles in aqWater.tri
   int cover_adr, cover_num;  // its faces' covered parts in aqWater.cover, by face
   mjtNum am[3], ai[3];  // added mass (kg) along and added inertia (kg m^2) about its axes
+  int thin;             // box: its thinnest axis (the plate's normal)
+  mjtNum shed_m[6];     // box: each face's shed added mass per length (kg/m; 0: sheds none)
 } aqGeom;
 
 typedef struct {
@@ -94,5 +97,11 @@ void aq_added_mass_geom(const mjModel* m, aqGeom* g, mjtNum density);
 void aq_added_mass_refuse_model(const mjModel* m);
 void aq_added_mass_refuse_simple(const mjModel* m, int body);
 void aq_added_mass(const mjModel* m, mjData* d, aqWater* W);
+
+// shedding.c: each box face's shed added mass per length (after the covers are found); the
+// trailing edges' force and torque (about the geom's origin), geom frame, added into Fl and Tl
+void aq_shedding_setup(const mjModel* m, aqWater* W);
+void aq_shedding(const mjModel* m, const aqGeom* g, const mjtNum ul[3], const mjtNum wl[3],
+                 mjtNum Fl[3], mjtNum Tl[3]);
 
 #endif  // AQUAEVO_WATER_WATER_H_
