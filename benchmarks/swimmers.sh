@@ -22,8 +22,8 @@ for kind in ${KINDS:-eel fish}; do
     fi
   done
 done
-for seed in ${SEEDS:-0 1 2 3 4}; do
-  if [[ -d runs/study/pressure-seed$seed && ! -e "$out/flatfish-seed$seed" ]]; then
+for seed in ${SEEDS:-0 1 2 3 4}; do  # (the reproduction study is in the paper's water only)
+  if [[ -z ${CONFIG:-} && -d runs/study/pressure-seed$seed && ! -e "$out/flatfish-seed$seed" ]]; then
     ln -s "$(realpath runs/study/pressure-seed$seed)" "$out/flatfish-seed$seed"
   fi
 done
