@@ -12,6 +12,7 @@ from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import (
     EelDesign,
     FishDesign,
+    SharkDesign,
     FlatfishDesign,
     creature_from_dict,
     creature_named,
@@ -25,9 +26,11 @@ from aquaevo.experiment.settings import Settings, _coerce, load_settings, replac
 from aquaevo.measure.convergence import refined
 from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.water import WaterConfig, reference_wrenches
+from aquaevo.water.config import PHYSICAL
 from aquaevo.tools.gait import random_genomes
 
-BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign()]
+BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign()]
 IDS = [c.kind for c in BUILT_IN]
 
 
@@ -82,6 +85,9 @@ def test_eel_and_fish_undulate_sideways_the_flatfish_up_and_down():
         assert len(hinges) == creature.n_actuators
         for j in hinges:
             np.testing.assert_array_equal(model.jnt_axis[j], axis)
+    shark = build_world(EpisodeSettings(creature=SharkDesign())).model
+    axes = [shark.jnt_axis[shark.actuator_trnid[i, 0]].tolist() for i in range(shark.nu)]
+    assert axes == [[0, 1, 0]] * 3 + [[0, 0, 1]] * 2  # the fish's three, then its fins' pitch
     eel = EelDesign()
     assert eel.segments >= 6
     fish = FishDesign()
@@ -93,7 +99,8 @@ def test_eel_and_fish_undulate_sideways_the_flatfish_up_and_down():
     assert heights[-1] == max(heights) and widths[-1] == min(widths)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
+                         ids=["eel", "fish", "shark"])
 def test_eel_and_fish_right_themselves_in_roll(creature):
     world = build_world(EpisodeSettings(creature=creature), brain=False)
     model, data = world.model, mujoco.MjData(world.model)
@@ -111,7 +118,8 @@ def test_eel_and_fish_right_themselves_in_roll(creature):
     assert _head_roll(data) == pytest.approx(30, abs=0.5)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
+                         ids=["eel", "fish", "shark"])
 def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     """The brain's inputs (its NumPy twin, held to the plugin by test_brain) see the light
     from the new heads."""
@@ -140,7 +148,8 @@ def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     assert np.all(alpha < 0)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign()], ids=["eel", "fish"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
+                         ids=["eel", "fish", "shark"])
 def test_batch_equals_serial_for_the_new_creatures(creature):
     settings = EpisodeSettings(creature=creature, task=TaskSettings(steps=90))
     genomes = random_genomes(settings, 3, seed=1)
@@ -194,8 +203,14 @@ def test_creature_kinds_from_toml(tmp_path):
                                          r"of kind eel; valid keys for eel are: kind, ballast"):
         creature_from_dict({"kind": "eel", "eye_spacing": 0.1}, _coerce)
     with pytest.raises(ValueError, match="creature.kind must be one of 'flatfish', 'eel', "
-                                         "'fish', 'mjcf', got 'shark'"):
-        creature_from_dict({"kind": "shark"}, _coerce)
+                                         "'fish', 'shark', 'mjcf', got 'squid'"):
+        creature_from_dict({"kind": "squid"}, _coerce)
+    with pytest.raises(ValueError, match="creature.fin_range is a key of kind shark, not of "
+                                         "kind fish"):
+        creature_from_dict({"kind": "fish", "fin_range": 20.0}, _coerce)
+    with pytest.raises(ValueError, match="creature.fin_forward must put the fin's root on the "
+                                         "fore-body's flank"):
+        creature_from_dict({"kind": "shark", "fin_forward": 0.5}, _coerce)
     with pytest.raises(ValueError, match="unknown config key creature.fins; valid keys for "
                                          "kind fish"):
         creature_from_dict({"kind": "fish", "fins": 2}, _coerce)
@@ -208,12 +223,12 @@ def test_creature_kinds_from_toml(tmp_path):
     settings = load_settings(path)
     assert settings.creature == FishDesign(ballast=0.4)
     assert creature_named("eel") == EelDesign()
-    with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish or a "
-                                         "path ending in .xml"):
-        creature_named("shark")
+    with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish, shark "
+                                         "or a path ending in .xml"):
+        creature_named("squid")
 
 
-@pytest.mark.parametrize("kind", ["eel", "fish"])
+@pytest.mark.parametrize("kind", ["eel", "fish", "shark"])
 def test_a_short_evolution_of_each_new_creature_runs_and_resumes(kind, tmp_path):
     base = replace_settings(Settings(creature=creature_named(kind)),
                             ga={"population": 8, "elite": 2, "parents": 2, "random": 2},
@@ -239,3 +254,37 @@ def test_an_old_config_without_kind_reads_as_the_flatfish(tmp_path):
     path.write_text("[creature]\njoint_range = 50.0\n[physics]\nsubsteps = 2\n")
     settings = load_settings(path)
     assert settings.creature == FlatfishDesign(joint_range=50.0)
+
+
+@pytest.mark.parametrize("water", [WaterConfig(), WaterConfig(**PHYSICAL)],
+                         ids=["paper", "physical"])
+def test_the_sharks_fins_lift_it_up_or_down(water):
+    """Gliding forward, both fins pitched leading edge up lift the shark (the water's vertical
+    force on them points up) and pitch its nose up about its centre of mass; pitched down, the
+    reverse; one fin up and one down roll it."""
+    world = build_world(EpisodeSettings(creature=SharkDesign(), water=water), brain=False)
+    model = world.model
+    fins = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"fin_{s}")
+            for s in ("left", "right")]
+    joints = [model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in (3, 4)]
+
+    def wrench(left, right):
+        data = mujoco.MjData(model)
+        data.qpos[joints[0]], data.qpos[joints[1]] = math.radians(left), math.radians(right)
+        data.qvel[:3] = [0.4, 0.0, 0.0]  # forward (the head's x is the world's x at rest)
+        mujoco.mj_forward(model, data)
+        w = reference_wrenches(model, data, water)
+        com = data.subtree_com[1]
+        force = w[fins, :3].sum(axis=0)
+        torque = sum(w[b, 3:] + np.cross(data.xipos[b] - com, w[b, :3]) for b in fins)
+        return force, torque
+
+    level, level_torque = wrench(0, 0)  # (the fins' buoyancy, and the fins' drag)
+    up, nose_up = (a - b for a, b in zip(wrench(15, 15), (level, level_torque), strict=True))
+    down, nose_down = (a - b for a, b in zip(wrench(-15, -15), (level, level_torque),
+                                             strict=True))
+    assert up[1] > 0.05 and down[1] < -0.05 and up[1] == pytest.approx(-down[1], rel=0.2)
+    assert nose_up[2] > 0 and nose_down[2] < 0  # +z torque: nose (+x) towards +y
+    _, roll = wrench(15, -15)  # left (-z) fin lifts, right fin pushes down
+    roll = roll - level_torque
+    assert abs(roll[0]) > 5 * abs(roll[2])

@@ -9,6 +9,7 @@ evaluation, the replay, the report and the analysis:
 - ``sensor_names``: its light sensors (sites), in the brain's order;
 - ``tip_site``: the site marking the tail tip (for the analysis), or None (then the rear-most
   point of its geoms at rest);
+- ``wave_actuators``: the servos whose joint angles make the body's wave (default: all);
 - ``substeps``: physics steps per control step it needs (None: the run's ``physics.substeps``).
 
 The body length is measured on the compiled model (``rest_length``), the same way for every kind.
@@ -95,6 +96,12 @@ class BodyPlan:
     @property
     def tip_site(self) -> str | None:
         return "tip"
+
+    @property
+    def wave_actuators(self) -> list[str]:
+        """The servos along the body, front first, whose joint angles make its wave (the
+        analysis's ``wave`` and slip ratio): every servo but a kind's fins."""
+        return self.actuator_names
 
     @property
     def root(self) -> str:

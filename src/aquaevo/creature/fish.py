@@ -64,12 +64,12 @@ class FishDesign(SegmentChain):
     def length(self) -> float:
         return sum(s[0] for s in self.segments)
 
-
-
-
     def build(self, spec: mujoco.MjSpec, start) -> None:
+        self.build_body(spec, start)
+        self.add_servos(spec)
+
+    def build_body(self, spec: mujoco.MjSpec, start) -> None:
         head = self.segments[0]
         add_chain(spec, start, self.segments, axis=(0, 1, 0), ranges=self.joint_range,
                   density=self.density, ballast=self.ballast, eye_radius=self.eye_radius,
                   eye_forward=0.35 * head[0], eye_up=head[1] / 6, colour=(0.4, 0.55, 0.7))
-        self.add_servos(spec)

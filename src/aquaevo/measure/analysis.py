@@ -80,8 +80,10 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)
     activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
-    swimming = swimming_measures(rec, world.model, light, settings.creature.root,
-                                 settings.physics.control_dt)
+    creature = settings.creature
+    wave_servos = [creature.actuator_names.index(n) for n in creature.wave_actuators]
+    swimming = swimming_measures(rec, world.model, light, creature.root,
+                                 settings.physics.control_dt, wave_servos)
     return {
         "fitness": _finite_or_none(rec.fitness),
         "motionless_fitness": motionless_fitness(settings),
@@ -94,7 +96,7 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "largest_angle_over_limit": _finite_or_none(float(np.max(
             np.abs(rec.joint_angle) / joint_limits(world.model)))),
         "rear_to_front_activity": _finite_or_none(activity),
-        "wave": travelling_wave(rec.joint_angle, settings.physics.control_dt),
+        "wave": travelling_wave(rec.joint_angle[:, wave_servos], settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
         "diverged": rec.diverged,
         "creature": settings.creature.kind,

@@ -1,0 +1,85 @@
+"""``shark``: the fish's body (``aquaevo.creature.fish``, unchanged) with two pectoral fins that
+pitch, hinged about the body's lateral axis (the world's z at rest) like a shark's pectoral fins
+or a submarine's bow planes, so that it steers in both planes: its tail turns it (the fish's
+three hinges about the vertical axis) and its fins pitch it and lift it up or down. It keeps the
+fish's ballast, so a righting moment in roll and in pitch, which the fins work against when they
+dive it. Every dimension is justified in docs/swimmers.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+
+from aquaevo.creature.base import add_box, add_hinge, add_servos, positive
+from aquaevo.creature.fish import FishDesign
+
+SIDES = (("left", -1.0), ("right", 1.0))  # eye_left is on the -z flank (add_chain)
+
+
+@dataclass(frozen=True)
+class SharkDesign(FishDesign):
+    kind: ClassVar[str] = "shark"
+    # each pectoral fin, a plate (chord along x, thickness along y, span along z), m
+    fin: tuple[float, float, float] = (0.10, 0.008, 0.14)
+    # its root's position on the fore-body, from the fore-body's centre: forward (x, negative:
+    # behind it) and up (y, negative: below it), m
+    fin_forward: float = -0.07
+    fin_up: float = -0.03
+    fin_range: float = 30.0  # deg, either way, about the lateral axis at the fin's quarter chord
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        fin = tuple(self.fin)
+        if len(fin) != 3:
+            raise ValueError(f"creature.fin must be three positive lengths (m): chord, "
+                             f"thickness, span, got {self.fin!r}")
+        object.__setattr__(self, "fin", tuple(positive("creature", "fin", v) for v in fin))
+        head = self.segments[0]
+        for name, limit in (("fin_forward", head[0] / 2), ("fin_up", head[1] / 2)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or \
+                    not abs(value) <= limit - (self.fin[0 if name == "fin_forward" else 1] / 2):
+                raise ValueError(f"creature.{name} must put the fin's root on the fore-body's "
+                                 f"flank (|{name}| <= {limit - self.fin[0] / 2:.3f} m for "
+                                 f"these sizes), got {value!r}")
+            object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "fin_range", positive("creature", "fin_range", self.fin_range))
+        if self.fin_range > 90:
+            raise ValueError(f"creature.fin_range must be in (0, 90] degrees, got "
+                             f"{self.fin_range!r}")
+
+    @property
+    def body_names(self) -> list[str]:
+        return super().body_names + [f"fin_{side}" for side, _ in SIDES]
+
+    @property
+    def actuator_names(self) -> list[str]:
+        return super().actuator_names + [f"m_fin_{side}" for side, _ in SIDES]
+
+    @property
+    def wave_actuators(self) -> list[str]:
+        """The body's servos (the fins' pitch is no part of its wave)."""
+        return super().actuator_names
+
+    def build_body(self, spec: mujoco.MjSpec, start) -> None:
+        super().build_body(spec, start)  # the fish
+        chord, thickness, span = self.fin
+        head = spec.body("seg0")
+        width = self.segments[0][2]
+        for side, sign in SIDES:
+            fin = head.add_body(name=f"fin_{side}",
+                                pos=[self.fin_forward, self.fin_up, sign * (width + span) / 2])
+            add_hinge(fin, f"j_fin_{side}", (0, 0, 1), (chord / 4, 0, 0), self.fin_range,
+                      spec.compiler.degree)
+            add_box(fin, f"fin_{side}", (chord, thickness, span), self.density,
+                    (0.35, 0.45, 0.6, 1))
+
+    def add_servos(self, spec: mujoco.MjSpec) -> None:
+        """The fish's three, then the fins' (the servo rule's inertias with the fins on)."""
+        joints = [f"j{i}" for i in range(1, self.n_segments)] + \
+            [f"j_fin_{side}" for side, _ in SIDES]
+        add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
+                   torque=self.motor_torque)
