@@ -18,7 +18,7 @@ from aquaevo.gym.envs import IDS  # noqa: E402
 from aquaevo.optim.factory import initial_sampler  # noqa: E402
 
 CREATURES = {"flatfish": "aquaevo/Flatfish-v0", "eel": "aquaevo/Eel-v0", "fish": "aquaevo/Fish-v0",
-             "shark": "aquaevo/Shark-v0"}
+             "shark": "aquaevo/Shark-v0", "ray": "aquaevo/Ray-v0"}
 
 
 def genome_of(creature: str, seed: int = 3):

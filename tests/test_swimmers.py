@@ -12,6 +12,7 @@ from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import (
     EelDesign,
     FishDesign,
+    RayDesign,
     SharkDesign,
     FlatfishDesign,
     creature_from_dict,
@@ -30,7 +31,7 @@ from aquaevo.water import WaterConfig, reference_wrenches
 from aquaevo.water.config import PHYSICAL
 from aquaevo.tools.gait import random_genomes
 
-BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign()]
+BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign(), RayDesign()]
 IDS = [c.kind for c in BUILT_IN]
 
 
@@ -71,7 +72,15 @@ def test_every_built_in_declares_what_the_pipeline_reads(creature):
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     axis = data.xmat[head].reshape(3, 3)[:, 0]
-    assert data.site_xpos[tip] @ axis == pytest.approx(rest["front"] - rest["length"], abs=1e-9)
+    if creature.kind == "ray":  # its tip: the left fin's outer trailing corner
+        fin = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "fin_left_rear")
+        assert model.site_bodyid[tip] == fin
+        assert data.site_xpos[tip][2] == pytest.approx(-(creature.body[2] / 2 + creature.fin[2]))
+        assert data.site_xpos[tip] @ axis == pytest.approx(-creature.fin[0] / 2)
+    else:  # the rear-most point
+        assert data.site_xpos[tip] @ axis == pytest.approx(rest["front"] - rest["length"],
+                                                           abs=1e-9)
+    assert set(creature.wave_actuators) <= set(creature.actuator_names)
     # the genome matches the declared servos and eyes
     n = creature.n_actuators
     assert world.layout.n_in == 7 * n + 4 * 2 and world.layout.n_out == 2 * n
@@ -99,8 +108,8 @@ def test_eel_and_fish_undulate_sideways_the_flatfish_up_and_down():
     assert heights[-1] == max(heights) and widths[-1] == min(widths)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
-                         ids=["eel", "fish", "shark"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
+                         ids=["eel", "fish", "shark", "ray"])
 def test_eel_and_fish_right_themselves_in_roll(creature):
     world = build_world(EpisodeSettings(creature=creature), brain=False)
     model, data = world.model, mujoco.MjData(world.model)
@@ -118,8 +127,8 @@ def test_eel_and_fish_right_themselves_in_roll(creature):
     assert _head_roll(data) == pytest.approx(30, abs=0.5)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
-                         ids=["eel", "fish", "shark"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
+                         ids=["eel", "fish", "shark", "ray"])
 def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     """The brain's inputs (its NumPy twin, held to the plugin by test_brain) see the light
     from the new heads."""
@@ -148,8 +157,8 @@ def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     assert np.all(alpha < 0)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign()],
-                         ids=["eel", "fish", "shark"])
+@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
+                         ids=["eel", "fish", "shark", "ray"])
 def test_batch_equals_serial_for_the_new_creatures(creature):
     settings = EpisodeSettings(creature=creature, task=TaskSettings(steps=90))
     genomes = random_genomes(settings, 3, seed=1)
@@ -203,7 +212,7 @@ def test_creature_kinds_from_toml(tmp_path):
                                          r"of kind eel; valid keys for eel are: kind, ballast"):
         creature_from_dict({"kind": "eel", "eye_spacing": 0.1}, _coerce)
     with pytest.raises(ValueError, match="creature.kind must be one of 'flatfish', 'eel', "
-                                         "'fish', 'shark', 'mjcf', got 'squid'"):
+                                         "'fish', 'shark', 'ray', 'mjcf', got 'squid'"):
         creature_from_dict({"kind": "squid"}, _coerce)
     with pytest.raises(ValueError, match="creature.fin_range is a key of kind shark, not of "
                                          "kind fish"):
@@ -223,12 +232,12 @@ def test_creature_kinds_from_toml(tmp_path):
     settings = load_settings(path)
     assert settings.creature == FishDesign(ballast=0.4)
     assert creature_named("eel") == EelDesign()
-    with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish, shark "
-                                         "or a path ending in .xml"):
+    with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish, shark, "
+                                         "ray or a path ending in .xml"):
         creature_named("squid")
 
 
-@pytest.mark.parametrize("kind", ["eel", "fish", "shark"])
+@pytest.mark.parametrize("kind", ["eel", "fish", "shark", "ray"])
 def test_a_short_evolution_of_each_new_creature_runs_and_resumes(kind, tmp_path):
     base = replace_settings(Settings(creature=creature_named(kind)),
                             ga={"population": 8, "elite": 2, "parents": 2, "random": 2},
@@ -288,3 +297,30 @@ def test_the_sharks_fins_lift_it_up_or_down(water):
     _, roll = wrench(15, -15)  # left (-z) fin lifts, right fin pushes down
     roll = roll - level_torque
     assert abs(roll[0]) > 5 * abs(roll[2])
+
+
+@pytest.mark.parametrize("water", [WaterConfig(), WaterConfig(**PHYSICAL)],
+                         ids=["paper", "physical"])
+def test_the_rays_fins_push_with_a_wave_along_their_chord(water):
+    """Both fins flapping +-30 deg at 1 Hz (a positive flap lifts either tip), their rear parts
+    bending +-30 deg so that the trailing edge rises a quarter beat after the leading edge (a
+    positive bend lowers the trailing edge: bend = -sin(wt - pi/2)), a wave from the leading to
+    the trailing edge: the ray swims forward, more than 1 m in 8 s; with the wave reversed,
+    backwards; it keeps its heading and roll (the two fins mirror each other)."""
+    world = build_world(EpisodeSettings(creature=RayDesign(), water=water), brain=False)
+    model = world.model
+    travel = {}
+    for lag in (90, -90):  # the trailing edge's, behind the leading edge's (deg)
+        data = mujoco.MjData(model)
+        w, amp = 2 * math.pi, math.radians(30)
+        for _ in range(round(8.0 / model.opt.timestep)):
+            flap = amp * w * math.cos(w * data.time)
+            bend = -amp * w * math.cos(w * data.time - math.radians(lag))
+            data.ctrl[:] = [flap, bend, flap, bend]
+            mujoco.mj_step(model, data)
+        travel[lag] = data.qpos[0]
+        # no sideways drift and no roll or yaw: the head's lateral axis stays the world's z (to
+        # the last bits' asymmetry, which the physical water's climb amplifies to a millimetre)
+        assert abs(data.qpos[2]) < 0.01
+        np.testing.assert_allclose(data.xmat[1].reshape(3, 3)[:, 2], [0, 0, 1], atol=0.01)
+    assert travel[90] > 1.0 and travel[-90] < 0

@@ -1,5 +1,5 @@
 """Creatures, a part a user swaps: ``[creature] kind = "flatfish" | "eel" | "fish" | "shark" |
-"mjcf"``.
+"ray" | "mjcf"``.
 
 Each kind is one module and one frozen dataclass (its ``[creature]`` keys); every one declares
 what the world, the brain, the evaluation, the replay, the report and the analysis read (see
@@ -20,12 +20,13 @@ from aquaevo.creature.eel import EelDesign
 from aquaevo.creature.fish import FishDesign
 from aquaevo.creature.flatfish import FlatfishDesign, add_flatfish
 from aquaevo.creature.mjcf import MjcfCreature
+from aquaevo.creature.ray import RayDesign
 from aquaevo.creature.shark import SharkDesign
 
-Creature = FlatfishDesign | EelDesign | FishDesign | SharkDesign | MjcfCreature
+Creature = FlatfishDesign | EelDesign | FishDesign | SharkDesign | RayDesign | MjcfCreature
 KINDS: dict[str, type] = {c.kind: c for c in (FlatfishDesign, EelDesign, FishDesign, SharkDesign,
-                                              MjcfCreature)}
-BUILT_IN = ("flatfish", "eel", "fish", "shark")
+                                              RayDesign, MjcfCreature)}
+BUILT_IN = ("flatfish", "eel", "fish", "shark", "ray")
 
 
 def _keys(cls) -> list[str]:
@@ -81,5 +82,5 @@ def creature_named(name: str) -> Creature:
 
 
 __all__ = ["BUILT_IN", "KINDS", "BodyPlan", "Creature", "EelDesign", "FishDesign",
-           "FlatfishDesign", "MjcfCreature", "SharkDesign", "add_flatfish", "creature_from_dict",
+           "FlatfishDesign", "MjcfCreature", "RayDesign", "SharkDesign", "add_flatfish", "creature_from_dict",
            "creature_named", "creature_to_dict"]

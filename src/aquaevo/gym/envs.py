@@ -1,6 +1,6 @@
 """Gymnasium environments of aquaevo's tasks, exact to the native evaluation.
 
-``gymnasium.make("aquaevo/Flatfish-v0")`` (and ``Eel-v0``, ``Fish-v0``, ``Shark-v0``; registered by ``import
+``gymnasium.make("aquaevo/Flatfish-v0")`` (and ``Eel-v0``, ``Fish-v0``, ``Shark-v0``, ``Ray-v0``; registered by ``import
 aquaevo`` when gymnasium is installed, or by ``gymnasium.make("aquaevo:aquaevo/Flatfish-v0")``).
 
 - One step is one control step (``physics.substeps`` physics steps, 1/60 s by default).
@@ -48,7 +48,7 @@ EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
 DIVERGED_REWARD = 1e6  # the reward of a step into a diverged state is -this (its distance is
 # not finite); the episode then terminates
 IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish",
-       "aquaevo/Shark-v0": "shark", "aquaevo/Phototaxis-v0": "fish"}
+       "aquaevo/Shark-v0": "shark", "aquaevo/Ray-v0": "ray", "aquaevo/Phototaxis-v0": "fish"}
 PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's light distribution)
 
 
