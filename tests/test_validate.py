@@ -43,12 +43,30 @@ def test_cli_json_schema_and_exit_code():
     assert doc["passed"] is True and len(doc["checks"]) > len(all_checks())
     names = {c["name"] for c in doc["checks"]}
     assert "creature_random_median_fitness_change_at_half_dt" in names
-    for kind in ("eel", "fish"):  # every built-in body plan is checked
+    for kind in ("eel", "fish", "shark", "ray"):  # every built-in body plan is checked
         assert f"creature_random_{kind}_median_fitness_change_at_half_dt" in names
         assert f"creature_random_{kind}0_joint_speed_over_command" in names
     for check in doc["checks"]:
         assert {"name", "expected", "measured", "rel_error", "passed"} <= set(check)
         assert check["passed"] is True
+
+
+def test_validate_in_a_configs_water(tmp_path):
+    """--config: the closed forms in that config's water (the physical one passes them all); a
+    config that cannot be read is one clear error, exit 2."""
+    from aquaevo.water import WaterConfig
+    from aquaevo.water.config import PHYSICAL
+
+    checks = run_checks(WaterConfig(**PHYSICAL), creature=False)
+    assert checks and all(c.passed for c in checks)
+    bad = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--config",
+                          str(tmp_path / "none.toml")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "cannot read config file" in bad.stderr
+    typo = tmp_path / "typo.toml"
+    typo.write_text("[water]\nshedding = 1\n")
+    bad = subprocess.run([sys.executable, "-m", "aquaevo.cli", "validate", "--config",
+                          str(typo)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "water.shedding must be true or false" in bad.stderr
 
 
 def test_summary_fails_when_one_check_fails():

@@ -12,8 +12,13 @@ def _validate(args: argparse.Namespace) -> int:
     from aquaevo.tools.validate import format_table, run_checks, summary
 
     try:
-        checks = run_checks(runs=tuple(args.run or ()))
-    except (RunError, ValueError) as err:
+        water = None
+        if args.config:
+            from aquaevo.experiment.settings import load_settings
+
+            water = load_settings(args.config).water
+        checks = run_checks(water, runs=tuple(args.run or ()))
+    except (RunError, ValueError, OSError) as err:
         print(f"aquaevo validate: error: {err}", file=sys.stderr)
         return 2
     doc = summary(checks)
@@ -331,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--run", metavar="DIR", action="append",
                    help="also check this run's elite (fitness within 3 %% at half the timestep, "
                         "joint speeds); repeatable")
+    p.add_argument("--config", metavar="FILE.toml",
+                   help="check in this config's water (e.g. examples/water.toml): the closed "
+                        "forms and every built-in creature's timestep criterion")
     p.set_defaults(func=_validate)
     p = sub.add_parser("bench", help="measure simulation throughput (ratios taken in one run)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")

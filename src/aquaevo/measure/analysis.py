@@ -14,7 +14,8 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
   criterion of ``aquaevo.measure.convergence``: a real gait survives a finer timestep);
 - ``largest_angle_over_limit``: the largest |joint angle| over its joint's limit, at any control
   step (1.0: at the stop; more: pushed past it, where the soft limit constraint gives way);
-- ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's; an
+- ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's (of the
+  creature's ``wave_actuators``: the shark's body, the ray's left fin); an
   output's amplitude is sqrt(2) x the standard deviation of its servo command (rad/s), which is A
   for a sinusoid of amplitude A;
 - ``wave``: the travelling wave of the joint angles (below).
@@ -79,9 +80,10 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     duration = settings.task.steps * settings.physics.control_dt
     conv = timestep_convergence(genome, settings)
     amp = output_amplitude(rec.target)
-    activity = amp[-1] / amp[0] if amp[0] > 0 else math.inf
     creature = settings.creature
     wave_servos = [creature.actuator_names.index(n) for n in creature.wave_actuators]
+    front, rear = amp[wave_servos[0]], amp[wave_servos[-1]]  # (along the body's wave)
+    activity = rear / front if front > 0 else math.inf
     swimming = swimming_measures(rec, world.model, light, creature.root,
                                  settings.physics.control_dt, wave_servos)
     return {

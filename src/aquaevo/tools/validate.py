@@ -14,13 +14,14 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
     directory's elite, one by one, at that run's own settings) and return the results."""
     checks = [thunk() for thunk in all_checks(water)]
     if creature:
-        from aquaevo.creature import EelDesign, FishDesign
+        from aquaevo.creature import KINDS
         from aquaevo.task.world import EpisodeSettings
         from aquaevo.tools.gait import creature_checks, random_genomes
 
         settings = EpisodeSettings() if water is None else EpisodeSettings(water=water)
         checks += creature_checks(random_genomes(settings), settings)
-        for other in (EelDesign(), FishDesign()):  # the other built-in body plans
+        # the other built-in body plans, in this water
+        for other in (KINDS[k]() for k in ("eel", "fish", "shark", "ray")):
             s = replace(settings, creature=other)
             checks += creature_checks(random_genomes(s), s, label=f"random_{other.kind}")
     for run_dir in runs:

@@ -388,8 +388,12 @@ def slender_plate(water: WaterConfig, quantity: str) -> Check:
 
 
 def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
-    """Every closed-form check, as thunks, for the water's own settings and both drag readings."""
-    water = water or WaterConfig()
+    """Every closed-form check, as thunks, for the water's own constants (density, drag
+    coefficients) and both drag readings. Each check turns on the terms it is about and no
+    other (a physical water's friction would change a terminal speed's closed form): the
+    water's own occlusion, friction, added mass and shedding are set aside here."""
+    water = replace(water or WaterConfig(), occlusion=False, skin_friction=0.0,
+                    added_mass=False, shedding=False)
     readings = [replace(water, drag=d) for d in ("pressure", "projected")]
     checks: list[Callable[[], Check]] = [
         lambda: neutral_drift(water),
