@@ -6,7 +6,7 @@ running from head to tail. It is a point of the GA's own search space (no biases
 brain). Prints, per creature, water and lag, the fitness over the motionless one; then `aquaevo
 analyze`'s measures of each creature's best lag. The waters (--waters): the paper's, the physical
 water of examples/water.toml, each of its terms alone on the paper's (occlusion, friction,
-added_mass), and MuJoCo's own ellipsoid fluid model (its added mass and
+added_mass, shedding; and added_mass+shedding, the reactive pair), and MuJoCo's own ellipsoid fluid model (its added mass and
 viscous-free quadratic drag on each geom's equivalent ellipsoid, with gravcomp standing in for
 buoyancy, as in `aquaevo bench`; for it only the fitness and the speed towards the light: the
 analysis rebuilds the world from the settings). With --json PATH every row is also written there.
@@ -42,7 +42,8 @@ def wave_genome(settings: EpisodeSettings, lag: float) -> np.ndarray:
 # the waters besides the paper's and MuJoCo's: the physical one, and each of its terms alone
 TERMS = {"physical": PHYSICAL, "occlusion": {"occlusion": True},
          "friction": {"skin_friction": PHYSICAL["skin_friction"]},
-         "added_mass": {"added_mass": True}}
+         "added_mass": {"added_mass": True}, "shedding": {"shedding": True},
+         "added_mass+shedding": {"added_mass": True, "shedding": True}}
 
 
 def ellipsoid_world(settings: EpisodeSettings):
