@@ -13,8 +13,10 @@ beside U.
 
 Measured (docs/water.md, "Shedding"): the added mass alone gives no mean thrust (a body in
 potential flow whose motion is periodic carries a periodic fluid impulse); with the shedding term
-the mean thrust is elongated-body theory's within 2 % in its small-amplitude limit, and below it
-where the tail's flow angle passes 45 degrees (the term's fade). Usage:
+the mean thrust tends to elongated-body theory's times the tail box's Helmbold factor (0.986) as
+the tail's flow angle falls, and fades where the flow leaves the edge at 45 degrees or more. The
+theory's m(L) is the shedding term's own, so the limit checks the implementation and the
+Kirchhoff part's zero mean, not the theory. Usage:
 python benchmarks/ebt_thrust.py [--json]
 """
 
@@ -91,7 +93,8 @@ def mean_thrust(water: WaterConfig, amplitude: float, speed: float, *, lag: floa
     return {"thrust": -float(np.mean(force)), "ebt": float(ebt), "tail_flow_angle_deg": angle}
 
 
-CASES = ((0.01, 0.3), (0.02, 0.6), (0.02, 1.0), (0.05, 0.3), (0.1, 0.3), (0.05, 0.1), (0.05, 0.0))
+CASES = ((0.01, 1.0), (0.02, 1.0), (0.01, 0.3), (0.02, 0.6), (0.05, 0.3), (0.1, 0.3), (0.05, 0.1),
+         (0.05, 0.0))
 
 
 def main() -> None:

@@ -49,8 +49,9 @@ def test_closed_forms_of_validate(drag):
                   sphere_released_with_added_mass(water, 500.0, "up"),
                   sphere_released_with_added_mass(water, 1500.0, "down")):
         assert check.passed and check.rel_error < 1e-12, check
-    for quantity, error in (("lift", 2.03e-4), ("drag", 2.54e-4)):  # the O(alpha^2) of 1 deg
-        check = slender_plate(water, quantity)
+    for quantity, aspect, error in (("lift", 0.25, 2.03e-4), ("drag", 0.25, 2.16e-4),
+                                    ("lift", 4.0, 2.03e-4)):  # the O(alpha^2) of 0.5 deg
+        check = slender_plate(water, quantity, aspect)
         assert check.passed and check.rel_error == pytest.approx(error, rel=0.01), check
     assert coasting_energy(water).rel_error < 1e-8  # RK4 at 1 ms: truncation error only
 
@@ -357,24 +358,31 @@ def _face_to_face(water):
 
 def test_trailing_edges_are_where_the_body_ends():
     """Of two boxes face to face, the rear one's front face is covered whole and sheds nothing;
-    the front one's rear face sheds only the span the rear box does not continue, pi/4 rho
-    (b_front^2 - b_rear^2); the rear box's rear face sheds its whole span; the same with
-    occlusion off (a trailing edge is where the body ends, whatever the drag's faces)."""
+    the front one's rear face sheds only the span the rear box does not continue, k pi/4 rho
+    (b_front^2 - b_rear^2) (Helmbold's k of its own aspect); the rear box's rear face sheds its
+    whole span; the same with occlusion off (a trailing edge is where the body ends, whatever the
+    drag's faces). Faces 2 axis + (side > 0): x- is the rear (0), x+ the front (1); each face's
+    masses across axes (a + 1) % 3 then (a + 2) % 3: for x faces, across y (span z) then across
+    z (span y)."""
+    rho = WaterConfig().density
+
+    def mass(span, chord):
+        k = 2 / (1 + np.sqrt(1 + (span / chord / 2) ** 2))
+        return k * np.pi / 4 * rho * span**2
+
     for occlusion in (False, True):
         water = WaterConfig(shedding=True, occlusion=occlusion, cd_box=0.0)
         model, data, front, rear = _face_to_face(water)
         shed = shed_masses(model, water, face_covers(model, water))
-        k = np.pi / 4 * water.density
-        # faces 2 axis + (side > 0): x- is the rear (0), x+ the front (1); the thin axis is z,
-        # the span across it y
+        fy, ry, fl, rl = 2 * front[1], 2 * rear[1], 2 * front[0], 2 * rear[0]
+        k = 2 / (1 + np.sqrt(1 + (fy / fl / 2) ** 2))
         # (a cover reaches 1e-6 m past the box that makes it: occlusion's contact gap)
-        assert shed[(0, 0)] == pytest.approx(k * ((2 * front[1]) ** 2 - (2 * rear[1]) ** 2),
-                                             rel=1e-4)
+        assert shed[(0, 0)][1] == pytest.approx(k * np.pi / 4 * rho * (fy**2 - ry**2), rel=1e-4)
+        assert shed[(0, 1)][1] == pytest.approx(mass(fy, fl), rel=1e-12)
         assert (1, 1) not in shed
-        assert shed[(1, 0)] == pytest.approx(k * (2 * rear[1]) ** 2, rel=1e-9)
-        assert shed[(0, 1)] == pytest.approx(k * (2 * front[1]) ** 2, rel=1e-9)
-        # the tips (faces across y) shed with the span along x
-        assert shed[(1, 2)] == shed[(1, 3)] == pytest.approx(k * (2 * rear[0]) ** 2, rel=1e-9)
+        assert shed[(1, 0)][1] == pytest.approx(mass(ry, rl), rel=1e-12)
+        # across the thin axis' other direction only the thickness spans the section
+        assert shed[(1, 0)][0] == pytest.approx(mass(2 * rear[2], rl), rel=1e-12)
         # moving forward with a sideways drift, the plugin applies them as its twin does
         data.qvel[:3] = [0.4, 0.0, 0.1]
         data.qvel[6] = 1.5
@@ -386,10 +394,34 @@ def test_trailing_edges_are_where_the_body_ends():
         assert np.abs(want).max() > 1e-3
 
 
+def test_shedding_is_smooth_and_stops_at_45_degrees():
+    """A plate towed along its chord at incidence beta: the trailing edge's lift is smooth in
+    beta and vanishes, with its slope, as the flow there reaches 45 deg (beyond: attached flow
+    fails, it sheds nothing). Past 45 deg the flow leaves through the plate's broad face, whose
+    "chord" is the plate's thickness: Helmbold's factor leaves it a small share."""
+    water = WaterConfig(shedding=True, cd_box=0.0)
+    model, data = plate((0.1, 0.002, 0.025), config=water)
+
+    def lift(beta):
+        data.qvel[:] = 0
+        data.qvel[:3] = 0.5 * np.array([np.cos(beta), np.sin(beta), 0.0])
+        mujoco.mj_forward(model, data)
+        return -data.qfrc_passive[1]
+
+    betas = np.radians(np.linspace(1, 60, 60))
+    lifts = np.array([lift(b) for b in betas])
+    assert np.all(lifts[betas < np.radians(44.9)] > 0)
+    assert abs(lift(np.radians(45))) < 1e-20  # (cos = sin to the last bit: 1 - w^2/u^2 ~ 1e-16)
+    assert np.all(np.abs(lifts[betas > np.radians(45)]) < 0.15 * lifts.max())
+    near = np.radians(45) - np.radians([0.5, 0.25])
+    assert lift(near[1]) < 0.3 * lift(near[0])  # the slope reaches 0 too
+
+
 def test_a_small_wave_makes_elongated_body_theorys_thrust():
     """benchmarks/ebt_thrust.py: the eel towed at U while its hinges hold a small travelling
     wave. The added mass alone makes no mean thrust (periodic fluid impulse); with shedding the
-    mean thrust is Lighthill's 1/2 m(L) <h_t^2 - U^2 h_x^2> within 1 %."""
+    mean thrust tends to Lighthill's 1/2 m(L) <h_t^2 - U^2 h_x^2> times the tail box's Helmbold
+    factor as the tail's flow angle falls (the gate's share shrinking as its square)."""
     import sys
     from pathlib import Path
 
@@ -398,9 +430,13 @@ def test_a_small_wave_makes_elongated_body_theorys_thrust():
         import ebt_thrust
     finally:
         sys.path.pop(0)
-    for amplitude, speed in ((0.01, 0.3), (0.02, 1.0)):
-        kirchhoff = ebt_thrust.mean_thrust(ebt_thrust.ADDED_MASS, amplitude, speed)
-        shed = ebt_thrust.mean_thrust(ebt_thrust.SHEDDING, amplitude, speed)
-        assert shed["ebt"] > 0 and shed["tail_flow_angle_deg"] < 20
+    height, length = EelDesign().tail_height, EelDesign().body_length / EelDesign().segments
+    k = 2 / (1 + np.sqrt(1 + (height / length / 2) ** 2))
+    gaps = []
+    for amplitude in (0.02, 0.01):  # at 1 m/s: the tail's flow within 6 and 3 deg
+        kirchhoff = ebt_thrust.mean_thrust(ebt_thrust.ADDED_MASS, amplitude, 1.0)
+        shed = ebt_thrust.mean_thrust(ebt_thrust.SHEDDING, amplitude, 1.0)
+        assert shed["ebt"] > 0 and shed["tail_flow_angle_deg"] < 7
         assert abs(kirchhoff["thrust"]) < 0.02 * shed["ebt"]
-        assert shed["thrust"] == pytest.approx(shed["ebt"], rel=0.01)
+        gaps.append(abs(shed["thrust"] / (k * shed["ebt"]) - 1))
+    assert gaps[1] < gaps[0] and gaps[1] < 0.01, gaps

@@ -359,15 +359,17 @@ def coasting_energy(water: WaterConfig) -> Check:
     return _check("coasting_energy_with_added_mass", e0, energy(), 1e-6, "J")
 
 
-def slender_plate(water: WaterConfig, quantity: str) -> Check:
-    """Shedding: a thin plate (chord c, span b, AR = b / c = 4) towed along its chord at U at a
-    small incidence alpha (1 deg), every other term off, has the lift and induced drag of Jones's
-    slender wing (1946): C_L = pi AR alpha / 2, i.e. L = pi/4 rho b^2 U^2 alpha, and D = L alpha /
-    2 (its trailing edge sheds the water's momentum; the leading-edge suction included). The
-    model's own answers differ from these first-order ones by O(alpha^2): 2e-4 (lift) and 2.5e-4
-    (drag) at 1 deg."""
+def slender_plate(water: WaterConfig, quantity: str, aspect: float = 0.25) -> Check:
+    """Shedding: a thin plate (span b, chord c, aspect ratio AR = b / c) towed along its chord at
+    U at a small incidence alpha (0.5 deg), every other term off, has the lift of a finite wing by
+    Helmbold's rule (1942), C_L = 2 pi AR alpha / (2 + sqrt(AR^2 + 4)), which is Jones's slender
+    wing's pi AR alpha / 2 for AR -> 0 and thin-airfoil theory's 2 pi alpha for AR -> infinity,
+    and the induced drag D = L alpha / 2 (its trailing edge sheds the water's momentum; the
+    leading-edge suction included). The model's own answers differ from these first-order ones
+    by O(alpha^2): 5e-4 (lift) and 6e-4 (drag) at 1 deg."""
     water = replace(water, shedding=True, added_mass=False, cd_box=0.0, skin_friction=0.0)
-    c, b, t, U, alpha = 0.05, 0.2, 0.002, 0.5, math.radians(1.0)
+    b, t, U, alpha = 0.05, 0.002, 0.5, math.radians(0.5)
+    c = b / aspect
     spec = _spec(water)
     spec.option.gravity = [0.0, 0.0, 0.0]
     body = spec.worldbody.add_body()
@@ -380,11 +382,12 @@ def slender_plate(water: WaterConfig, quantity: str) -> Check:
     mujoco.mj_forward(model, data)
     force = data.qfrc_passive[:3]
     lift = float(force @ np.array([math.sin(alpha), -math.cos(alpha), 0.0]))
-    jones = math.pi / 4 * water.density * b**2 * U**2 * alpha
+    slope = 2 * math.pi * aspect / (2 + math.sqrt(aspect**2 + 4))
+    helmbold = 0.5 * water.density * U**2 * b * c * slope * alpha
     if quantity == "lift":
-        return _check("slender_plate_lift_jones", jones, lift, 5e-4, "N")
-    return _check("slender_plate_induced_drag_jones", jones * alpha / 2,
-                  -float(force @ direction), 5e-4, "N")
+        return _check(f"plate_lift_helmbold_aspect_{aspect:g}", helmbold, lift, 1e-3, "N")
+    return _check(f"plate_induced_drag_aspect_{aspect:g}", helmbold * alpha / 2,
+                  -float(force @ direction), 1e-3, "N")
 
 
 def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
@@ -405,8 +408,9 @@ def all_checks(water: WaterConfig | None = None) -> list[Callable[[], Check]]:
         lambda: sphere_released_with_added_mass(water, 1500.0, "sphere_sinking_added_mass"),
         lambda: munk_moment(water),
         lambda: coasting_energy(water),
-        lambda: slender_plate(water, "lift"),
-        lambda: slender_plate(water, "drag"),
+        lambda: slender_plate(water, "lift", 0.25),
+        lambda: slender_plate(water, "drag", 0.25),
+        lambda: slender_plate(water, "lift", 4.0),
     ]
     for w in readings:
         checks += [

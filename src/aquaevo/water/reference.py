@@ -282,42 +282,66 @@ def mesh_volume_centroid(tris: np.ndarray) -> tuple[float, np.ndarray]:
     return float(volume), centroid
 
 
+def _union_span2(intervals: list[tuple[float, float]]) -> float:
+    """The squared lengths of the union of intervals, summed."""
+    total, current = 0.0, None
+    for lo, hi in sorted(intervals):
+        if current is not None and lo <= current[1]:
+            current = (current[0], max(current[1], hi))
+            continue
+        if current is not None:
+            total += (current[1] - current[0]) ** 2
+        current = (lo, hi)
+    if current is not None:
+        total += (current[1] - current[0]) ** 2
+    return total
+
+
 def shed_masses(model: mujoco.MjModel, config: WaterConfig, covers: dict) -> dict:
-    """Shedding: each box end face's shed added mass per length (kg/m), {(geom, face): m}, faces
-    in the plugin's order: pi/4 rho (b^2 - c^2), b the face's span across the box's thinnest axis
-    and c the span of the parts of it that ``covers`` (those of :func:`face_covers`) cover."""
+    """Shedding: each box face's shed added mass per length (kg/m) across its two other axes,
+    {(geom, face): (m_1, m_2)} (axes (a + 1) % 3 and (a + 2) % 3 of the face's axis a), faces in
+    the plugin's order: k pi/4 rho (b^2 - sum c^2), b the face's span across that axis, c the
+    spans of the union of the parts of it that ``covers`` (those of :func:`face_covers`) cover,
+    k = 2 / (1 + sqrt(1 + (AR/2)^2)) with AR = b / (the box's length along a)."""
     out = {}
     for g, kind in water_geoms(model, config):
         if kind != "box":
             continue
         size = model.geom_size[g]
-        thin = int(np.argmin(size))  # (the first of equal sizes, as the plugin)
         for face in range(6):
             ax = face // 2
-            if ax == thin:
-                continue
-            b = 3 - ax - thin
-            k = 0 if b == (ax + 1) % 3 else 1
-            parts = [p[:, k] for sign, p in covers.get((g, face), ()) if sign > 0]
-            gone = float(np.ptp(np.concatenate(parts))) if parts else 0.0
-            span = 2.0 * size[b]
-            if span > gone:
-                out[(g, face)] = np.pi / 4.0 * config.density * (span**2 - gone**2)
+            masses = []
+            for j in range(2):
+                other = (ax + 2 - j) % 3
+                span = 2.0 * size[other]
+                parts = [(float(p[:, 1 - j].min()), float(p[:, 1 - j].max()))
+                         for sign, p in covers.get((g, face), ()) if sign > 0]
+                open_ = span**2 - _union_span2(parts)
+                aspect = span / (2.0 * size[ax])
+                k = 2.0 / (1.0 + np.sqrt(1.0 + 0.25 * aspect**2))
+                masses.append(np.pi / 4.0 * config.density * k * open_ if open_ > 0 else 0.0)
+            if any(masses):
+                out[(g, face)] = tuple(masses)
     return out
 
 
-def shedding_force(m: float, face_normal: np.ndarray, plate_normal: np.ndarray,
-                   velocity: np.ndarray) -> np.ndarray:
-    """Lighthill's tail force on an end face with outward normal ``face_normal``, of a plate with
-    normal ``plate_normal``, whose centre moves at ``velocity`` relative to the water:
-    s m w (w/2 tau - u n), tau = -face_normal, u = -V . face_normal (> 0 where the flow leaves
-    the plate there, else no force), w = V . n, s = min(1, u / |w|)."""
+def shedding_force(masses, face_normal: np.ndarray, across, velocity: np.ndarray
+                   ) -> np.ndarray:
+    """Lighthill's tail force on an end face with outward normal ``face_normal`` whose centre
+    moves at ``velocity`` relative to the water, with shed masses ``masses`` (m_1, m_2) along the
+    unit directions ``across`` (n_1, n_2): s sum_j m_j w_j (w_j/2 tau - u n_j), tau =
+    -face_normal, u = -V . face_normal, w_j = V . n_j, s = (1 - |w|^2 / u^2)^2 where |w| < u (else
+    no force)."""
     u = -float(velocity @ face_normal)
-    if u <= 0.0:
+    w = [float(velocity @ n) for n in across]
+    cross = w[0] ** 2 + w[1] ** 2
+    if u <= 0.0 or cross >= u * u:
         return np.zeros(3)
-    w = float(velocity @ plate_normal)
-    smw = m * min(abs(w), u) * np.sign(w)
-    return smw * (-0.5 * w * face_normal - u * plate_normal)
+    s = (1.0 - cross / (u * u)) ** 2
+    force = np.zeros(3)
+    for m, wj, n in zip(masses, w, across, strict=True):
+        force += s * m * wj * (-0.5 * wj * face_normal - u * n)
+    return force
 
 
 def reference_wrenches(
@@ -374,9 +398,8 @@ def reference_wrenches(
                                          ref, cov)
                     force += f
                     torque += t
-                if (g, face) in shed:
-                    thin = data.geom_xmat[g].reshape(3, 3)[:, int(np.argmin(size))]
-                    add(shedding_force(shed[(g, face)], normal, thin, rel_velocity(origin)),
+                if (g, face) in shed:  # (e1, e2: the face's axes (a + 1) % 3, (a + 2) % 3)
+                    add(shedding_force(shed[(g, face)], normal, (e1, e2), rel_velocity(origin)),
                         np.zeros(3), origin)
         if gravity_on:
             add(-rho * volume * model.opt.gravity, np.zeros(3), centre)

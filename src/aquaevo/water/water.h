@@ -47,8 +47,8 @@ typedef struct {
   int tri_adr, tri_num; // mesh triangles in aqWater.tri
   int cover_adr, cover_num;  // its faces' covered parts in aqWater.cover, by face
   mjtNum am[3], ai[3];  // added mass (kg) along and added inertia (kg m^2) about its axes
-  int thin;             // box: its thinnest axis (the plate's normal)
-  mjtNum shed_m[6];     // box: each face's shed added mass per length (kg/m; 0: sheds none)
+  mjtNum shed_m[6][2];  // box: each face's shed added mass per length (kg/m) across its two
+                        // other axes, (a + 1) % 3 then (a + 2) % 3 (0: sheds none)
 } aqGeom;
 
 typedef struct {
