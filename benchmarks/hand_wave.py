@@ -6,10 +6,11 @@ running from head to tail. It is a point of the GA's own search space (no biases
 brain). Prints, per creature, water and lag, the fitness over the motionless one; then `aquaevo
 analyze`'s measures of each creature's best lag. The waters (--waters): the paper's, the physical
 water of examples/water.toml, each of its terms alone on the paper's (occlusion, friction,
-added_mass, shedding; and added_mass+shedding, the reactive pair), and MuJoCo's own ellipsoid fluid model (its added mass and
-viscous-free quadratic drag on each geom's equivalent ellipsoid, with gravcomp standing in for
-buoyancy, as in `aquaevo bench`; for it only the fitness and the speed towards the light: the
-analysis rebuilds the world from the settings). With --json PATH every row is also written there.
+added_mass, shedding; and added_mass+shedding, the reactive pair), and MuJoCo's own ellipsoid
+fluid model (its added mass and viscous-free quadratic drag on each geom's equivalent
+ellipsoid, with gravcomp standing in for buoyancy, as in `aquaevo bench`; for it only the
+fitness and the speed towards the light: the analysis rebuilds the world from the settings).
+With --json PATH every row is also written there.
 Usage: python benchmarks/hand_wave.py [--creatures eel,fish] [--waters paper,physical,mujoco]
 """
 

@@ -12,9 +12,9 @@ from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import (
     EelDesign,
     FishDesign,
+    FlatfishDesign,
     RayDesign,
     SharkDesign,
-    FlatfishDesign,
     creature_from_dict,
     creature_named,
 )
@@ -25,11 +25,12 @@ from aquaevo.experiment.run import evolve
 from aquaevo.experiment.rundir import saved_settings
 from aquaevo.experiment.settings import Settings, _coerce, load_settings, replace_settings
 from aquaevo.measure.convergence import refined
+from aquaevo.measure.signals import travelling_wave
 from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.tools.gait import random_genomes
 from aquaevo.water import WaterConfig, reference_wrenches
 from aquaevo.water.config import PHYSICAL
-from aquaevo.tools.gait import random_genomes
 
 BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign(), RayDesign()]
 IDS = [c.kind for c in BUILT_IN]
@@ -220,6 +221,16 @@ def test_creature_kinds_from_toml(tmp_path):
     with pytest.raises(ValueError, match="creature.fin_forward must put the fin's root on the "
                                          "fore-body's flank"):
         creature_from_dict({"kind": "shark", "fin_forward": 0.5}, _coerce)
+    with pytest.raises(ValueError, match="creature.fin_forward / fin_up put the fin through the "
+                                         "eye"):
+        creature_from_dict({"kind": "shark", "fin_forward": 0.1, "fin_up": 0.02}, _coerce)
+    with pytest.raises(ValueError, match="at most 15 boxes for a shark"):
+        creature_from_dict({"kind": "shark", "joint_range": [30.0] * 15,
+                            "segments": [[0.4, 0.14, 0.07]] + [[0.05, 0.05, 0.02]] * 15}, _coerce)
+    with pytest.raises(ValueError, match="creature.fin's thickness"):
+        creature_from_dict({"kind": "ray", "fin": [0.3, 0.08, 0.3]}, _coerce)
+    with pytest.raises(ValueError, match="creature.eye_radius must be at most"):
+        creature_from_dict({"kind": "ray", "eye_radius": 0.1}, _coerce)
     with pytest.raises(ValueError, match="unknown config key creature.fins; valid keys for "
                                          "kind fish"):
         creature_from_dict({"kind": "fish", "fins": 2}, _coerce)
@@ -303,22 +314,27 @@ def test_the_sharks_fins_lift_it_up_or_down(water):
                          ids=["paper", "physical"])
 def test_the_rays_fins_push_with_a_wave_along_their_chord(water):
     """Both fins flapping +-30 deg at 1 Hz (a positive flap lifts either tip), their rear parts
-    bending +-30 deg so that the trailing edge rises a quarter beat after the leading edge (a
-    positive bend lowers the trailing edge: bend = -sin(wt - pi/2)), a wave from the leading to
-    the trailing edge: the ray swims forward, more than 1 m in 8 s; with the wave reversed,
-    backwards; it keeps its heading and roll (the two fins mirror each other)."""
+    bending +-30 deg a quarter beat behind (a positive bend raises the trailing edge), a wave
+    from the leading to the trailing edge: the ray swims forward, more than 1 m in 8 s, and the
+    analysis's wave measure calls it head_to_tail (flap leading bend by a quarter beat); with
+    the wave reversed, backwards; it keeps its heading and roll (the fins mirror each other)."""
     world = build_world(EpisodeSettings(creature=RayDesign(), water=water), brain=False)
     model = world.model
     travel = {}
     for lag in (90, -90):  # the trailing edge's, behind the leading edge's (deg)
-        data = mujoco.MjData(model)
+        data, angles = mujoco.MjData(model), []
         w, amp = 2 * math.pi, math.radians(30)
         for _ in range(round(8.0 / model.opt.timestep)):
             flap = amp * w * math.cos(w * data.time)
-            bend = -amp * w * math.cos(w * data.time - math.radians(lag))
+            bend = amp * w * math.cos(w * data.time - math.radians(lag))
             data.ctrl[:] = [flap, bend, flap, bend]
             mujoco.mj_step(model, data)
+            angles.append(data.qpos[[model.jnt_qposadr[model.actuator_trnid[i, 0]]
+                                     for i in (0, 1)]].copy())
         travel[lag] = data.qpos[0]
+        wave = travelling_wave(np.array(angles)[len(angles) // 2::2], 2 * model.opt.timestep)
+        assert wave["direction"] == ("head_to_tail" if lag > 0 else "tail_to_head")
+        assert wave["phase_lag_rad"][0] == pytest.approx(math.radians(lag), abs=0.4)
         # no sideways drift and no roll or yaw: the head's lateral axis stays the world's z (to
         # the last bits' asymmetry, which the physical water's climb amplifies to a millimetre)
         assert abs(data.qpos[2]) < 0.01

@@ -82,5 +82,5 @@ def creature_named(name: str) -> Creature:
 
 
 __all__ = ["BUILT_IN", "KINDS", "BodyPlan", "Creature", "EelDesign", "FishDesign",
-           "FlatfishDesign", "MjcfCreature", "RayDesign", "SharkDesign", "add_flatfish", "creature_from_dict",
-           "creature_named", "creature_to_dict"]
+           "FlatfishDesign", "MjcfCreature", "RayDesign", "SharkDesign", "add_flatfish",
+           "creature_from_dict", "creature_named", "creature_to_dict"]

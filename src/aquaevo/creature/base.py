@@ -99,8 +99,9 @@ class BodyPlan:
 
     @property
     def wave_actuators(self) -> list[str]:
-        """The servos along the body, front first, whose joint angles make its wave (the
-        analysis's ``wave`` and slip ratio): every servo but a kind's fins."""
+        """The servos, front first, whose joint angles make the creature's wave (the
+        analysis's ``wave``, slip ratio and rear/front activity): every servo by default (the
+        shark: its body's, not its pitching fins; the ray: its left fin's flap and bend)."""
         return self.actuator_names
 
     @property

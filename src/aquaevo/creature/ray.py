@@ -59,6 +59,9 @@ class RayDesign(BodyPlan):
         if self.fin[0] > self.body[0]:
             raise ValueError(f"creature.fin's chord ({self.fin[0]} m) must fit along the body "
                              f"(creature.body's length, {self.body[0]} m)")
+        if self.fin[1] > self.body[1]:
+            raise ValueError(f"creature.fin's thickness ({self.fin[1]} m) must not exceed the "
+                             f"body's height ({self.body[1]} m)")
         split = self.fin_split
         if isinstance(split, bool) or not isinstance(split, int | float) or not 0.1 <= split <= 0.9:
             raise ValueError(f"creature.fin_split must be a number in [0.1, 0.9] (the front "
@@ -71,6 +74,9 @@ class RayDesign(BodyPlan):
             object.__setattr__(self, name, value)
         for name in ("eye_radius", "density", "motor_time_constant", "motor_torque"):
             object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
+        if self.eye_radius > 0.15 * self.body[0]:  # the eyes, 0.35 L ahead, stay on the body
+            raise ValueError(f"creature.eye_radius must be at most 0.15 x the body's length "
+                             f"({0.15 * self.body[0]:.3f} m), got {self.eye_radius!r}")
         object.__setattr__(self, "ballast", check_ballast(self.ballast))
         check_substeps(self.substeps)
 
@@ -119,7 +125,8 @@ class RayDesign(BodyPlan):
             add_box(fin, f"fin_{side}", (front, thickness, span), self.density,
                     (0.45, 0.4, 0.35, 1))
             back = fin.add_body(name=f"fin_{side}_rear", pos=[-(front + rear) / 2, 0, 0])
-            add_hinge(back, f"j_bend_{side}", (0, 0, 1), (rear / 2, 0, 0), self.bend_range,
+            # (about -z: a positive bend raises the trailing edge, as a positive flap the tip)
+            add_hinge(back, f"j_bend_{side}", (0, 0, -1), (rear / 2, 0, 0), self.bend_range,
                       spec.compiler.degree)
             add_box(back, f"fin_{side}_rear", (rear, thickness, span), self.density,
                     (0.4, 0.35, 0.3, 1))

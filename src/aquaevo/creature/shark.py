@@ -13,7 +13,7 @@ from typing import ClassVar
 
 import mujoco
 
-from aquaevo.creature.base import add_box, add_hinge, add_servos, positive
+from aquaevo.creature.base import MAX_SERVOS, add_box, add_hinge, add_servos, positive
 from aquaevo.creature.fish import FishDesign
 
 SIDES = (("left", -1.0), ("right", 1.0))  # eye_left is on the -z flank (add_chain)
@@ -37,15 +37,34 @@ class SharkDesign(FishDesign):
             raise ValueError(f"creature.fin must be three positive lengths (m): chord, "
                              f"thickness, span, got {self.fin!r}")
         object.__setattr__(self, "fin", tuple(positive("creature", "fin", v) for v in fin))
+        if len(self.segments) - 1 + len(SIDES) > MAX_SERVOS:
+            raise ValueError(f"creature.segments must list at most {MAX_SERVOS - 1} boxes for a "
+                             f"shark (its hinges and two fins within the brain's {MAX_SERVOS} "
+                             f"servos), got {len(self.segments)}")
         head = self.segments[0]
-        for name, limit in (("fin_forward", head[0] / 2), ("fin_up", head[1] / 2)):
+        chord, thickness, _ = self.fin
+        if chord > head[0] or thickness > head[1]:
+            raise ValueError(f"creature.fin ({self.fin!r}) must fit on the fore-body's flank: "
+                             f"its chord within the fore-body's length {head[0]} m, its "
+                             f"thickness within its height {head[1]} m")
+        for name, half, own in (("fin_forward", head[0] / 2, chord / 2),
+                                ("fin_up", head[1] / 2, thickness / 2)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or \
-                    not abs(value) <= limit - (self.fin[0 if name == "fin_forward" else 1] / 2):
+                    not abs(value) <= half - own:
                 raise ValueError(f"creature.{name} must put the fin's root on the fore-body's "
-                                 f"flank (|{name}| <= {limit - self.fin[0] / 2:.3f} m for "
-                                 f"these sizes), got {value!r}")
+                                 f"flank (|{name}| <= {half - own:.3f} m for these sizes), got "
+                                 f"{value!r}")
             object.__setattr__(self, name, float(value))
+        # the fins clear the eyes (the fish's: 0.35 L ahead, h/6 up, on the flanks)
+        eye = (0.35 * head[0], head[1] / 6, head[2] / 2)
+        near = (min(max(eye[0], self.fin_forward - chord / 2), self.fin_forward + chord / 2),
+                min(max(eye[1], self.fin_up - thickness / 2), self.fin_up + thickness / 2),
+                head[2] / 2)
+        if sum((a - b) ** 2 for a, b in zip(eye, near, strict=True)) < self.eye_radius ** 2:
+            raise ValueError(f"creature.fin_forward / fin_up put the fin through the eye (at "
+                             f"{eye[0]:.3f} m forward, {eye[1]:.3f} m up, radius "
+                             f"{self.eye_radius} m): move the fin behind or below it")
         object.__setattr__(self, "fin_range", positive("creature", "fin_range", self.fin_range))
         if self.fin_range > 90:
             raise ValueError(f"creature.fin_range must be in (0, 90] degrees, got "

@@ -1,7 +1,8 @@
 """Gymnasium environments of aquaevo's tasks, exact to the native evaluation.
 
-``gymnasium.make("aquaevo/Flatfish-v0")`` (and ``Eel-v0``, ``Fish-v0``, ``Shark-v0``, ``Ray-v0``; registered by ``import
-aquaevo`` when gymnasium is installed, or by ``gymnasium.make("aquaevo:aquaevo/Flatfish-v0")``).
+``gymnasium.make("aquaevo/Flatfish-v0")`` (and ``Eel-v0``, ``Fish-v0``, ``Shark-v0``, ``Ray-v0``;
+registered by ``import aquaevo`` when gymnasium is installed, or by
+``gymnasium.make("aquaevo:aquaevo/Flatfish-v0")``).
 
 - One step is one control step (``physics.substeps`` physics steps, 1/60 s by default).
 - The observation is the brain's input vector (table 1: per actuator the relative rotation vector

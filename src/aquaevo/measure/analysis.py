@@ -132,7 +132,7 @@ def format_analysis(a: dict) -> str:
         f"largest angle / limit   {num(a['largest_angle_over_limit'], '.3f')}",
         f"rear / front activity   {num(a['rear_to_front_activity'], '.3f')}   "
         f"(output amplitudes {', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
-        "rad/s, front to rear)",
+        "rad/s, in the servos' order)",
         f"body length             {a['body_length_m']:.3f} m; steady window "
         f"{a['steady_window_s'][0]:.2f}-{a['steady_window_s'][1]:.2f} s",
         f"speed                   {num(a['body_lengths_per_s'], '.3f')} body lengths/s",

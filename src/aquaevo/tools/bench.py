@@ -47,11 +47,12 @@ def builtin_fluid_spec(settings: EpisodeSettings, *, brain: bool = False) -> muj
     spec = build_spec(settings, brain=brain, water=False)
     spec.option.density = settings.water.density
     spec.option.viscosity = 0.0
+    creature = set(settings.creature.body_names)
     for body in spec.bodies:
-        if body.name.startswith("seg"):
+        if body.name in creature:
             body.gravcomp = 1.0
     for geom in spec.geoms:
-        if geom.name.startswith(("box", "eye")):
+        if geom.parent.name in creature:
             geom.fluid_ellipsoid = 1.0
     return spec
 
