@@ -188,6 +188,24 @@ def test_the_creatures_own_substeps_win_and_refine():
         EelDesign(substeps=0)
 
 
+def test_a_water_that_sheds_gives_a_creature_without_its_own_substeps_a_finer_step():
+    """The substeps rule reads the water: in a water that sheds, a creature without its own
+    substeps (the flatfish, an MJCF creature) runs at least 3 (1/180 s), and dt/2 and dt/4 still
+    double and quadruple them; one with its own keeps them; the paper's water keeps the run's."""
+    from aquaevo.water.config import PHYSICAL
+
+    shedding = WaterConfig(**PHYSICAL)
+    assert EpisodeSettings().physics.substeps == 2
+    assert EpisodeSettings(water=shedding).physics.substeps == 3
+    assert EpisodeSettings(water=WaterConfig(**{**PHYSICAL, "shedding": False})).physics.substeps \
+        == 2
+    fine = EpisodeSettings(water=shedding, physics=PhysicsSettings(substeps=4))
+    assert fine.physics.substeps == 4  # (at least: a finer run's own stays)
+    base = EpisodeSettings(water=shedding)
+    assert [refined(base, k).physics.substeps for k in (2, 4)] == [6, 12]
+    assert EpisodeSettings(creature=RayDesign(substeps=2), water=shedding).physics.substeps == 2
+
+
 def test_servo_stability_is_measured_and_warned():
     """The servos' fastest coupled mode sets the explicit timestep: 8 ms servos on an eel at
     1/120 s are beyond RK4's stability (the eel therefore declares 1/180 s); the defaults are

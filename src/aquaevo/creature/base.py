@@ -43,6 +43,21 @@ def check_substeps(value, limit: int = 64) -> None:
                          f"run's physics.substeps), got {value!r}")
 
 
+# physics steps per 1/60 s control step at least, for a creature without its own ``substeps``, in
+# a water that sheds (docs/swimmers.md, "In the physical water": the flatfish's wide plates
+# shed at their trailing edges, and at 1/120 s its gaits miss the criterion)
+SHEDDING_SUBSTEPS = 3
+
+
+def substeps_in(creature, run_substeps: int, shedding: bool) -> int:
+    """The physics steps per control step a creature runs at: its own ``substeps`` if it has
+    them, else the run's, raised to SHEDDING_SUBSTEPS in a water that sheds."""
+    own = getattr(creature, "substeps", None)
+    if own is not None:
+        return own
+    return max(run_substeps, SHEDDING_SUBSTEPS) if shedding else run_substeps
+
+
 def check_boxes(segments, lo: int, kind: str) -> tuple[tuple[float, float, float], ...]:
     """``creature.segments``: lo to MAX_SERVOS + 1 boxes of three positive lengths (m)."""
     hi = MAX_SERVOS + 1

@@ -17,6 +17,7 @@ import numpy as np
 from aquaevo.brain.config import PLUGIN_NAME as BRAIN_PLUGIN
 from aquaevo.brain.config import BrainConfig, GenomeLayout
 from aquaevo.creature import Creature, FlatfishDesign
+from aquaevo.creature.base import substeps_in
 from aquaevo.physics import PhysicsSettings
 from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
@@ -116,10 +117,11 @@ class EpisodeSettings:
             if math.dist(v, self.task.start) < self.creature.length:
                 raise ValueError(f"task.lights[{i}] = {list(v)} is inside the creature (within "
                                  f"its body length, {self.creature.length:.2f} m, of the start)")
-        # a creature that declares its own substeps overrides physics.substeps
-        own = getattr(self.creature, "substeps", None)
-        if own is not None and own != self.physics.substeps:
-            object.__setattr__(self, "physics", replace(self.physics, substeps=own))
+        # a creature that declares its own substeps overrides physics.substeps; in a water that
+        # sheds, one that does not runs at least SHEDDING_SUBSTEPS (aquaevo.creature.base)
+        steps = substeps_in(self.creature, self.physics.substeps, self.water.shedding)
+        if steps != self.physics.substeps:
+            object.__setattr__(self, "physics", replace(self.physics, substeps=steps))
 
     @property
     def layout(self) -> GenomeLayout:
