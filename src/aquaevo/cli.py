@@ -354,8 +354,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="FILE.toml", help="settings (sections water, physics, "
                    "creature, brain, task, ga, run)")
     p.add_argument("--out", metavar="DIR", help="run directory (default: runs/<time>-seed<S>)")
-    p.add_argument("--creature", metavar="NAME", help="flatfish (default), eel, fish, or an "
-                   "MJCF creature file ending in .xml; wins over the config's [creature]")
+    p.add_argument("--creature", metavar="NAME", help="flatfish (default), eel, fish, shark, "
+                   "ray, or an MJCF creature file ending in .xml; wins over the config's "
+                   "[creature]")
     p.add_argument("--seed", type=_nonnegative_int, help="random seed (run.seed, default 0)")
     p.add_argument("--generations", type=_positive_int, help="run.generations (default 500)")
     p.add_argument("--optimizer", choices=KINDS, help="optimizer.kind (default ga, the paper's)")
