@@ -33,6 +33,7 @@ def plugin(name: str) -> Extension:
         # reproducible); -fexceptions so that mju_error, which the Python bindings turn into a C++
         # exception, can unwind through our frames.
         extra_compile_args=["-O3", "-std=c11", "-fexceptions", "-fno-fast-math", "-ffp-contract=off",
+                            "-fno-math-errno",
                             "-Wall", "-Wextra", "-Wno-unused-parameter"],
         extra_link_args=[str(LIBMUJOCO), "-Wl,-rpath,$ORIGIN/../../mujoco"],
     )

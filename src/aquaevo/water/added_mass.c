@@ -141,6 +141,48 @@ void aq_added_mass_refuse_simple(const mjModel* m, int b) {
   }
 }
 
+// sum += J^T A J for body b, J (6 x nv) its Jacobian, over the dofs of its chain only: the other
+// columns of J are zero, so this is mju_mulMatMat then mju_mulMatTMat term for term, in their
+// order, less the exact zeros (the same numbers to the last bit, a fraction of the work for a body
+// low in a tree). AJ: 6 x nv and Ma: nv x nv of work space.
+static void aq_add_JtAJ(int nv, const mjModel* m, int b, const mjtNum A[36], const mjtNum* J,
+                        mjtNum* AJ, mjtNum* Ma, mjtNum* sum) {
+  int ch[64], n = 0;
+  while (b > 0 && m->body_dofnum[b] == 0) b = m->body_parentid[b];
+  for (int v = b > 0 ? m->body_dofadr[b] + m->body_dofnum[b] - 1 : -1; v >= 0;
+       v = m->dof_parentid[v]) {
+    if (n == 64) {  // a longer chain: the dense products
+      mju_mulMatMat(AJ, A, J, 6, 6, nv);
+      mju_mulMatTMat(Ma, J, AJ, 6, nv, nv);
+      for (int k = 0; k < nv * nv; k++) sum[k] += Ma[k];
+      return;
+    }
+    ch[n++] = v;
+  }
+  // AJ (6 x n): row r is sum over c, in order, of J's row c times A[r][c] where A[r][c] != 0
+  for (int r = 0; r < 6; r++) {
+    mjtNum* row = AJ + r * n;
+    for (int k = 0; k < n; k++) row[k] = 0;
+    for (int c = 0; c < 6; c++) {
+      mjtNum a = A[6 * r + c];
+      if (!a) continue;
+      for (int k = 0; k < n; k++) row[k] += J[c * nv + ch[k]] * a;
+    }
+  }
+  // Ma (n x n) = J^T AJ: row j is sum over i, in order, of AJ's row i times J[i][j] where != 0
+  for (int k = 0; k < n * n; k++) Ma[k] = 0;
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < n; j++) {
+      mjtNum t = J[i * nv + ch[j]];
+      if (!t) continue;
+      for (int k = 0; k < n; k++) Ma[j * n + k] += AJ[i * n + k] * t;
+    }
+  }
+  for (int j = 0; j < n; j++) {
+    for (int k = 0; k < n; k++) sum[ch[j] * nv + ch[k]] += Ma[j * n + k];
+  }
+}
+
 void aq_added_mass(const mjModel* m, mjData* d, aqWater* W) {
   const int nv = m->nv;
   if (!nv || !W->ngeom) return;
@@ -152,6 +194,9 @@ void aq_added_mass(const mjModel* m, mjData* d, aqWater* W) {
   mjtNum* sum = Ma + nv * nv; // nv x nv: every body's
   // a passive stage after a fresh position stage adds the matrix; one that finds d->M as it left
   // it (mj_forwardSkip past the position stage) does not add it twice
+  mjtNum* qf = sum + nv * nv; // nv
+  // mj_applyFT takes its dense path (mj_jac) below MuJoCo's sparse threshold
+  int dense = m->opt.jacobian == mjJAC_DENSE || (m->opt.jacobian == mjJAC_AUTO && nv < 60);
   int fresh = !W->M_after_valid || memcmp(d->M, W->M_after, m->nC * sizeof(mjtNum));
   if (fresh) memset(sum, 0, nv * nv * sizeof(mjtNum));
   int i = 0;
@@ -192,12 +237,15 @@ void aq_added_mass(const mjModel* m, mjData* d, aqWater* W) {
       F[r] -= wxP[r];
       F[3 + r] -= wxL[r] + vxP[r];
     }
-    mj_applyFT(m, d, F, F + 3, p, b, d->qfrc_passive);
-    if (fresh) {
-      mju_mulMatMat(AJ, A, J, 6, 6, nv);
-      mju_mulMatTMat(Ma, J, AJ, 6, nv, nv);
-      for (int k = 0; k < nv * nv; k++) sum[k] += Ma[k];
+    if (dense) {  // mj_applyFT's dense path on the Jacobian already at hand
+      mju_mulMatTVec(qf, J, F, 3, nv);
+      mju_addTo(d->qfrc_passive, qf, nv);
+      mju_mulMatTVec(qf, J + 3 * nv, F + 3, 3, nv);
+      mju_addTo(d->qfrc_passive, qf, nv);
+    } else {
+      mj_applyFT(m, d, F, F + 3, p, b, d->qfrc_passive);
     }
+    if (fresh) aq_add_JtAJ(nv, m, b, A, J, AJ, Ma, sum);
   }
   if (fresh) {
     for (int r = 0; r < nv; r++) {

@@ -295,12 +295,16 @@ static void aq_geom_friction(const aqWater* W, const mjModel* m, const aqGeom* g
                              const mjtNum ul[3], const mjtNum wl[3], mjtNum Fl[3], mjtNum Tl[3]) {
   const aqCover* cov = W->cover + g->cover_adr;
   int nface = g->type == mjGEOM_BOX ? 6 : g->tri_num;
+  if (g->type == mjGEOM_BOX) {  // each face specialised to the box's frame
+    const mjtNum* size = m->geom_size + 3 * g->geom;
+    int ncov = W->cfg.occlusion ? g->cover_num : 0;
+    for (int f = 0; f < 6; f++) aq_box_face_friction(kf, size, f, cov, ncov, ul, wl, Fl, Tl);
+    return;
+  }
   for (int f = 0; f < nface; f++) {
     aqFace F;
     if (!aq_face_of(W, m, g, f, &F)) continue;
-    if (g->type == mjGEOM_BOX) {  // the centred rectangle [-a, a] x [-h, h]
-      aq_rect_friction(kf, F.c, F.e1, F.e2, F.n, F.P[2][0], F.P[2][1], ul, wl, Fl, Tl);
-    } else {
+    {
       aq_polygon_friction(kf, F.c, F.e1, F.e2, F.n, (const mjtNum(*)[2])F.P, F.np, 1, ul, wl,
                           Fl, Tl);
     }

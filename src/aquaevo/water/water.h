@@ -86,6 +86,12 @@ int aq_find_covers(const mjModel* m, aqWater* W);
 void aq_rect_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
                       const mjtNum n[3], mjtNum a, mjtNum h, const mjtNum u[3],
                       const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
+// friction.c: the same over face `face` (2 axis + (side > 0)) of a box of half sizes `size`, less
+// the covered parts among cov[0..ncov) that belong to that face; box frame, the same numbers as
+// aq_rect_friction and aq_polygon_friction to the last bit
+void aq_box_face_friction(mjtNum kf, const mjtNum size[3], int face, const aqCover* cov,
+                          int ncov, const mjtNum u[3], const mjtNum w[3], mjtNum F[3],
+                          mjtNum T[3]);
 void aq_polygon_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
                          const mjtNum n[3], const mjtNum P[][2], int np, mjtNum sign,
                          const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]);
