@@ -245,6 +245,34 @@ def test_the_added_mass_is_in_the_mass_matrix_and_the_motion_follows_it(quat):
     assert np.array_equal(qacc, data.qacc)
 
 
+@pytest.mark.parametrize("jacobian", ["dense", "sparse"])
+def test_the_added_mass_of_a_long_chain_is_the_twins(jacobian):
+    """The eel (a free head and five hinges in a chain): the plugin's mass matrix and Kirchhoff
+    force are the twin's, at a bent pose, with MuJoCo's dense Jacobians (the plugin's own chain
+    products) and its sparse ones (mj_applyFT's sparse path)."""
+    def world(water):
+        w = build_world(EpisodeSettings(creature=EelDesign(), water=water), brain=False)
+        w.model.opt.jacobian = getattr(mujoco.mjtJacobian, f"mjJAC_{jacobian.upper()}")
+        return w.model, mujoco.MjData(w.model)
+
+    water = WaterConfig(added_mass=True)
+    (model, data), (paper, paper_data) = world(water), world(WaterConfig())
+    rng = np.random.default_rng(5)
+    hinges = slice(7, model.nq)
+    data.qpos[hinges] = paper_data.qpos[hinges] = rng.uniform(-0.5, 0.5, model.nq - 7)
+    data.qvel[:] = paper_data.qvel[:] = rng.normal(size=model.nv)
+    for m, d in ((model, data), (paper, paper_data)):
+        mujoco.mj_forward(m, d)
+    full, dry = np.zeros((model.nv, model.nv)), np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    mujoco.mj_fullM(paper, paper_data, dry)
+    added, qfrc = reference_added_mass(model, data, water)
+    assert np.abs(added[-1, :6]).max() > 1e-3  # the tail's added mass couples to the head
+    np.testing.assert_allclose(full, dry + added, rtol=0, atol=1e-13 * np.abs(full).max())
+    np.testing.assert_allclose(data.qfrc_passive - paper_data.qfrc_passive, qfrc, rtol=0,
+                               atol=1e-10 * np.abs(qfrc).max())
+
+
 def test_added_mass_refuses_what_cannot_hold_it():
     xml = ("<mujoco><option solver='{solver}'/><worldbody><body{simple}><freejoint/>"
            "<geom type='box' size='.1 .01 .04'/></body></worldbody></mujoco>")
