@@ -23,12 +23,15 @@ SIDES = (("left", -1.0), ("right", 1.0))  # eye_left is on the -z flank (add_cha
 class SharkDesign(FishDesign):
     kind: ClassVar[str] = "shark"
     # each pectoral fin, a plate (chord along x, thickness along y, span along z), m
-    fin: tuple[float, float, float] = (0.10, 0.008, 0.14)
+    fin: tuple[float, float, float] = (0.10, 0.008, 0.22)
     # its root's position on the fore-body, from the fore-body's centre: forward (x, negative:
     # behind it) and up (y, negative: below it), m
-    fin_forward: float = -0.07
+    fin_forward: float = 0.10
     fin_up: float = -0.03
-    fin_range: float = 30.0  # deg, either way, about the lateral axis at the fin's quarter chord
+    fin_range: float = 45.0  # deg, either way, about the lateral axis at the fin's quarter chord
+    # the fish's ballast (its fore-body's ventral half (1 + b) x density, its dorsal (1 - b) x),
+    # lighter, so that the fins can pitch it (docs/swimmers.md, "The shark")
+    ballast: float = 0.3
 
     def __post_init__(self) -> None:
         super().__post_init__()
