@@ -33,6 +33,7 @@ from aquaevo.measure.phototaxis import (
     level_reach_limit,
     light_angles,
     phototaxis,
+    pitching,
     seen_from_above,
     sensor_drive,
     steering,
@@ -64,7 +65,7 @@ def measure(run: Path, n_steering: int) -> dict:
     with (run / "history.csv").open() as f:
         rows = list(csv.DictReader(f))
     world = build_world(episode)
-    steer, inputs = [], []
+    steer, pitch, inputs = [], [], []
     flat = []  # per light: the closest the eyes' mean came to it in the horizontal plane (m)
     depth = 0.0  # the most the eyes' height changed in any episode (m)
     paths = []  # the eyes' mean every 0.1 s, per light (for the figure of paths)
@@ -81,15 +82,21 @@ def measure(run: Path, n_steering: int) -> dict:
         paths.append(eyes[::6])
         if k < n_steering:
             steer.append(steering(rec, r["position"]))
+            pitch.append(pitching(rec, r["position"]))
             inputs.append(rec.inputs)
     brain = episode.brain
     drive = sensor_drive(genome, episode.layout, np.concatenate(inputs), brain.r_max,
                          brain.omega_max) if inputs else None
     eyes = 7 * episode.creature.n_actuators
 
-    def median(key):
-        values = [x[key] for x in steer if x[key] is not None]
+    def median(key, of=steer):
+        values = [x[key] for x in of if x[key] is not None]
         return float(np.median(values)) if values else None
+
+    def gains(of):
+        return [None if not of or any(x["bend_gain_rad"][j] is None for x in of)
+                else float(np.median([x["bend_gain_rad"][j] for x in of]))
+                for j in range(episode.creature.n_actuators)]
 
     def change(key):
         if analysis is None or analysis.get(key) is None or analysis.get("fitness") is None:
@@ -111,9 +118,11 @@ def measure(run: Path, n_steering: int) -> dict:
         "converged": None if analysis is None else analysis["timestep_converged"],
         "turn_gain_deg_s": median("turn_gain_deg_s"),
         "towards_share": median("towards_share"),
-        "bend_gain_rad": [None if any(x["bend_gain_rad"][j] is None for x in steer) or not steer
-                          else float(np.median([x["bend_gain_rad"][j] for x in steer]))
-                          for j in range(episode.creature.n_actuators)],
+        "bend_gain_rad": gains(steer),
+        "pitch_gain_deg_s": median("pitch_gain_deg_s", pitch),
+        "pitch_towards_share": median("towards_share", pitch),
+        "pitch_bend_gain_rad": gains(pitch),
+        "actuators": list(episode.creature.actuator_names),
         "drive": None if drive is None
         else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
         "lights": lights,
@@ -176,6 +185,23 @@ def tables(groups: dict[str, list[dict]]) -> str:
                        f"{'-' if share is None else format(100 * share, '.0f') + ' %'} | "
                        + ", ".join(fmt(b, "+.3f") for b in m["bend_gain_rad"]) + " | "
                        + drive("sin a (left eye)") + " | " + drive("sin a (right eye)") + " |")
+    out += ["", "| run | pitch gain (deg/s per sin elevation bearing) | pitching towards | "
+            "joint angle per sin elevation bearing (rad) | dR/d sin b, left eye (rad/s) | "
+            "dR/d sin b, right eye (rad/s) |", "|" + "---|" * 6]
+    for group in groups.values():
+        for m in group:
+            d = m["drive"] or {}
+
+            def drive(name, d=d):
+                return ", ".join(f"{v:+.2f}" for v in d[name][0::2]) if name in d else "-"
+
+            share = m["pitch_towards_share"]
+            out.append(f"| {Path(m['run']).name} | {fmt(m['pitch_gain_deg_s'], '+.1f')} | "
+                       f"{'-' if share is None else format(100 * share, '.0f') + ' %'} | "
+                       + ", ".join(f"{a} {fmt(b, '+.3f')}" for a, b in
+                                   zip(m["actuators"], m["pitch_bend_gain_rad"], strict=True))
+                       + " | " + drive("sin b (left eye)") + " | " + drive("sin b (right eye)")
+                       + " |")
     return "\n".join(out)
 
 

@@ -157,7 +157,8 @@ def test_the_vector_env_equals_single_envs_step_for_step_across_autoresets(env_i
     pending = [False] * n
     resets = 0
     for _ in range(3 * steps + 2):
-        actions = rng.uniform(-1.2, 1.2, (n, 6))  # out of the box too: clipped alike
+        actions = rng.uniform(-1.2, 1.2, (n, *vec.single_action_space.shape))  # out of the box
+        # too: clipped alike
         obs, reward, term, trunc, _ = vec.step(actions)
         for i, env in enumerate(single):
             if pending[i]:  # Gymnasium's next-step autoreset
@@ -190,6 +191,18 @@ def test_render_modes_other_than_rgb_array_are_refused():
 
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
         AquaevoEnv(render_mode="human")
+
+
+def test_phototaxis_uses_the_recipes_creature():
+    from pathlib import Path
+
+    from aquaevo.experiment.settings import load_settings
+    from aquaevo.gym import IDS, PHOTOTAXIS
+
+    recipe = Path(__file__).resolve().parents[1] / "examples" / "phototaxis.toml"
+    assert IDS[PHOTOTAXIS] == load_settings(recipe).episode.creature.kind == "shark"
+    env = gymnasium.make(PHOTOTAXIS)
+    assert env.unwrapped.task.episode.creature.kind == "shark"
 
 
 def test_phototaxis_draws_a_light_from_the_tasks_distribution_at_every_reset():

@@ -9,7 +9,13 @@ import pytest
 
 from aquaevo.brain.config import BrainConfig
 from aquaevo.evaluate import record
-from aquaevo.measure.phototaxis import light_angles, sensor_drive, steering, success_by
+from aquaevo.measure.phototaxis import (
+    light_angles,
+    pitching,
+    sensor_drive,
+    steering,
+    success_by,
+)
 from aquaevo.task import EpisodeSettings, build_world
 from aquaevo.tools.gait import random_genomes
 
@@ -85,6 +91,30 @@ def test_steering_measures_a_turn_proportional_to_the_bearing():
     mirrored = SimpleNamespace(**{**vars(rec), "body_quat": quat[:, None] * [1, 1, -1, 1]})
     away = steering(mirrored, START + np.array([0.0, 0.0, -1e6]))  # the same turn, mirrored
     assert away["turn_gain_deg_s"] == pytest.approx(math.degrees(k), rel=0.03)
+
+
+def test_pitching_measures_a_pitch_proportional_to_the_elevation_bearing():
+    """A head pitching (about +z: the nose up) at k sin(b) towards a far light 60 deg above the
+    horizon, b its elevation less the pitch: tan(b / 2) = tan(b0 / 2) exp(-k t), and the measured
+    gain is k (deg/s); a joint bent by 0.2 sin(b) has the gain 0.2 rad. Mirrored (the light
+    below, the nose going down), the same."""
+    k, dt, steps = 0.4, 1 / 60, 600
+    t = np.arange(steps + 1) * dt
+    b = 2 * np.arctan(math.tan(math.radians(60) / 2) * np.exp(-k * t))
+    eyes = np.repeat(START[None, None], steps + 1, axis=0).repeat(2, axis=1)
+    for sign in (1, -1):
+        pitch = sign * (math.radians(60) - b)
+        quat = np.stack([np.cos(pitch / 2), 0 * t, 0 * t, np.sin(pitch / 2)], axis=1)
+        rec = SimpleNamespace(time=t, body_quat=quat[:, None], sensor_pos=eyes,
+                              joint_angle=(0.2 * sign * np.sin(b))[:, None],
+                              Omega=np.zeros((steps + 1, 1)))
+        light = START + 1e6 * np.array([0.5, sign * math.sqrt(3) / 2, 0.0])
+        out = pitching(rec, light)
+        assert out["pitch_gain_deg_s"] == pytest.approx(math.degrees(k), rel=0.03)
+        assert out["towards_share"] == 1.0
+        assert out["bend_gain_rad"] == pytest.approx([0.2], rel=0.03)
+        # seen from above the light stays dead ahead: no bearing to turn on
+        assert steering(rec, light)["turn_gain_deg_s"] is None
 
 
 def test_steering_sign_turning_away():

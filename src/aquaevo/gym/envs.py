@@ -49,7 +49,7 @@ EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
 DIVERGED_REWARD = 1e6  # the reward of a step into a diverged state is -this (its distance is
 # not finite); the episode then terminates
 IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish",
-       "aquaevo/Shark-v0": "shark", "aquaevo/Ray-v0": "ray", "aquaevo/Phototaxis-v0": "fish"}
+       "aquaevo/Shark-v0": "shark", "aquaevo/Ray-v0": "ray", "aquaevo/Phototaxis-v0": "shark"}
 PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's light distribution)
 
 

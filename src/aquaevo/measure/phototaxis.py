@@ -130,50 +130,82 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
+def _beat_half(rec) -> int:
+    """Half the control steps of one beat: the period of the median oscillator frequency, between
+    0.25 and 2 s (a central difference over a whole period cancels the head's periodic wag)."""
+    dt = float(rec.time[1] - rec.time[0])
+    omega = float(np.median(rec.Omega)) if np.size(rec.Omega) else 0.0
+    period = min(max(2 * np.pi / omega if omega > 0 else 0.5, 0.25), 2.0)
+    return max(1, int(round(period / dt / 2)))
+
+
+def _gains(rec, angle: np.ndarray, bearing: np.ndarray, rate_key: str) -> dict:
+    """The least-squares slope, on sin(bearing), of the rate of ``angle`` over one beat (deg/s;
+    positive: towards the light) and of each actuator's joint angle averaged over the beat (rad);
+    the share of the time, among control steps with the light more than 15 deg off, that the
+    angle moves towards it. None where the episode is too short to tell."""
+    dt = float(rec.time[1] - rec.time[0])
+    h = _beat_half(rec)
+    i = np.arange(h, len(angle) - h)
+    none = {rate_key: None, "towards_share": None,
+            "bend_gain_rad": [None] * rec.joint_angle.shape[1]}
+    if len(i) < 3:
+        return none
+    rate = np.degrees(angle[i + h] - angle[i - h]) / (2 * h * dt)
+    s = np.sin(bearing[i])
+    kernel = np.ones(2 * h + 1) / (2 * h + 1)
+    bend = np.stack([np.convolve(q, kernel, mode="valid") for q in rec.joint_angle.T], axis=1)
+    off = np.abs(bearing[i]) > math.radians(15)
+    share = float(np.mean(np.sign(rate[off]) == np.sign(bearing[i][off]))) if off.any() else None
+    if np.ptp(s) == 0:
+        return none | {"towards_share": share}
+
+    def slope(y):
+        return float((s @ (y - y.mean())) / (s @ (s - s.mean())))
+
+    return {rate_key: slope(rate), "towards_share": share,
+            "bend_gain_rad": [slope(b) for b in bend.T]}
+
+
+def _forward(rec) -> np.ndarray:
+    """(T, 3): the head's forward axis (the first column of its rotation matrix), world frame."""
+    w, x, y, z = rec.body_quat[:, 0].T
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
+
+
 def steering(rec, light) -> dict:
     """How the creature turns towards ``light`` in one recorded episode (top view).
 
     bearing: the light's direction from the eyes' mean, minus the head's heading (its x axis
     projected on the horizontal plane), positive when the light is on the head's +z side;
-    turn rate: the heading's change over one beat (the period of the median oscillator
-    frequency, between 0.25 and 2 s; a central difference over a whole period cancels the
-    head's periodic wag), centred. Returns the least-squares slope of the turn rate on
-    sin(bearing) (deg/s; positive: it turns towards the light), the share of the time, among
-    control steps with the light more than 15 deg off the heading, that it turns towards it, and
-    per actuator the slope of its joint angle (averaged over the beat) on sin(bearing) (rad;
-    which joint bends to which side). None where the episode is too short to tell."""
+    turn rate: the heading's change over one beat, centred. Returns the slope of the turn rate
+    on sin(bearing) (``turn_gain_deg_s``; positive: it turns towards the light), the share of the
+    time it turns towards a light more than 15 deg off, and per actuator the slope of its joint
+    angle on sin(bearing) (rad; which joint bends to which side)."""
     light = np.asarray(light, dtype=float)
-    w, x, y, z = rec.body_quat[:, 0].T  # the head's forward axis (first column of its matrix)
-    fx, fz = 1 - 2 * (y * y + z * z), 2 * (x * z - w * y)
-    heading = np.unwrap(np.arctan2(fz, fx))
+    f = _forward(rec)
+    heading = np.unwrap(np.arctan2(f[:, 2], f[:, 0]))
     eyes = rec.sensor_pos.mean(axis=1)
     bearing = _wrap(np.arctan2(light[2] - eyes[:, 2], light[0] - eyes[:, 0]) - heading)
-    dt = float(rec.time[1] - rec.time[0])
-    omega = float(np.median(rec.Omega)) if np.size(rec.Omega) else 0.0
-    period = min(max(2 * np.pi / omega if omega > 0 else 0.5, 0.25), 2.0)
-    h = max(1, int(round(period / dt / 2)))
-    i = np.arange(h, len(heading) - h)
-    none = {"turn_gain_deg_s": None, "towards_share": None,
-            "bend_gain_rad": [None] * rec.joint_angle.shape[1]}
-    if len(i) < 3:
-        return none
-    rate = np.degrees(heading[i + h] - heading[i - h]) / (2 * h * dt)
-    s = np.sin(bearing[i])
-    kernel = np.ones(2 * h + 1) / (2 * h + 1)
-    bend = np.stack([np.convolve(q, kernel, mode="valid") for q in rec.joint_angle.T], axis=1)
-    off = np.abs(bearing[i]) > math.radians(15)
-    if np.ptp(s) == 0:
-        return none | {"towards_share": float(np.mean(np.sign(rate[off]) ==
-                                                       np.sign(bearing[i][off])))
-                       if off.any() else None}
+    return _gains(rec, heading, bearing, "turn_gain_deg_s")
 
-    def slope(y):
-        return float((s @ (y - y.mean())) / (s @ (s - s.mean())))
 
-    return {"turn_gain_deg_s": slope(rate),
-            "towards_share": float(np.mean(np.sign(rate[off]) == np.sign(bearing[i][off])))
-            if off.any() else None,
-            "bend_gain_rad": [slope(b) for b in bend.T]}
+def pitching(rec, light) -> dict:
+    """How the creature pitches towards ``light`` in one recorded episode (the vertical plane).
+
+    elevation bearing: the light's elevation seen from the eyes' mean (above the horizontal)
+    minus the head's pitch (its x axis above the horizontal), positive when the light is above
+    where the head points; pitch rate: the pitch's change over one beat, centred. Returns the
+    slope of the pitch rate on sin(elevation bearing) (``pitch_gain_deg_s``; positive: it
+    pitches towards the light), the share of the time it pitches towards a light more than 15 deg
+    above or below, and per actuator the slope of its joint angle on sin(elevation bearing)
+    (rad; for the shark's fins: how far they pitch per unit of the light's elevation)."""
+    light = np.asarray(light, dtype=float)
+    f = _forward(rec)
+    pitch = np.arcsin(np.clip(f[:, 1], -1.0, 1.0))
+    gap = light - rec.sensor_pos.mean(axis=1)
+    elevation = np.arctan2(gap[:, 1], np.hypot(gap[:, 0], gap[:, 2]))
+    return _gains(rec, pitch, elevation - pitch, "pitch_gain_deg_s")
 
 
 def sensor_drive(genome: np.ndarray, layout, inputs: np.ndarray, r_max: float,
