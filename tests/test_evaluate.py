@@ -162,3 +162,35 @@ def test_disabling_the_unused_collision_stage_changes_nothing(genomes):
         if m is world.model:
             qpos = d.qpos.copy()
     assert np.array_equal(qpos, d.qpos)
+
+
+def test_the_engine_timers_are_off_while_the_evaluation_steps_and_change_nothing(monkeypatch):
+    """MuJoCo's stage timers record nothing inside engine_timers_off and as before after it
+    (nested too); the evaluation with them on gives the same bits as with them off."""
+    import contextlib
+
+    import aquaevo.evaluate.local as local
+    from aquaevo._native import engine_timers_off
+    from aquaevo.tools.gait import random_genomes
+
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>")
+
+    def timed(steps=20):
+        data = mujoco.MjData(model)
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+        return data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+
+    assert timed().number == 20 and timed().duration > 0  # as mujoco ships: on
+    with engine_timers_off():
+        with engine_timers_off():
+            pass
+        assert timed().duration == 0  # still off after the inner block
+    assert timed().duration > 0
+    settings = replace(EpisodeSettings(), task=replace(EpisodeSettings().task, steps=60))
+    genomes = random_genomes(settings, count=4)
+    off = Evaluator(settings, threads=2).evaluate(genomes, reuse=False).fitness
+    monkeypatch.setattr(local, "engine_timers_off", contextlib.nullcontext)
+    on = Evaluator(settings, threads=2).evaluate(genomes, reuse=False).fitness
+    assert off.tobytes() == on.tobytes()

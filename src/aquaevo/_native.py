@@ -5,7 +5,10 @@ The bottom of the package: it imports nothing of aquaevo, and everything may imp
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import functools
+import threading
 from pathlib import Path
 
 import mujoco
@@ -53,3 +56,44 @@ def build_fingerprint() -> str:
         py.update(path.relative_to(_PACKAGE_DIR).as_posix().encode() + b"\0" + path.read_bytes())
     return (f"aquaevo {__version__}, mujoco {mujoco.__version__}, plugins {h.hexdigest()[:16]}, "
             f"python {py.hexdigest()[:16]}")
+
+
+_TIMERS = {"lock": threading.Lock(), "depth": 0, "saved": None}
+
+
+@functools.cache
+def _mjcb_time() -> ctypes.c_void_p | None:
+    """MuJoCo's global ``mjcb_time`` (the clock of its stage timers), or None where it cannot
+    be reached (another platform's library name)."""
+    try:
+        lib = ctypes.CDLL(str(Path(mujoco.__file__).parent / f"libmujoco.so.{mujoco.__version__}"))
+        return ctypes.c_void_p.in_dll(lib, "mjcb_time")
+    except (OSError, ValueError):
+        return None
+
+
+@contextlib.contextmanager
+def engine_timers_off():
+    """MuJoCo's stage timers (``mjData.timer``) off inside the block, then as they were.
+
+    mujoco 4.0.1 sets ``mjcb_time`` to a steady clock, which every stage of every step reads
+    twice: 14 % of the flatfish's closed-loop step, 30 % of a bare model's (measured on the
+    2-core machine; docs/creature.md, "Speed"). The timers only record durations, so switching them
+    off changes no result; the evaluation does it while it steps (nested blocks and threads
+    share one switch)."""
+    ptr = _mjcb_time()
+    if ptr is None:
+        yield
+        return
+    with _TIMERS["lock"]:
+        if _TIMERS["depth"] == 0:
+            _TIMERS["saved"] = ptr.value
+            ptr.value = None
+        _TIMERS["depth"] += 1
+    try:
+        yield
+    finally:
+        with _TIMERS["lock"]:
+            _TIMERS["depth"] -= 1
+            if _TIMERS["depth"] == 0:
+                ptr.value = _TIMERS["saved"]

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
+from aquaevo._native import engine_timers_off
 from aquaevo.brain.reference import state_slices
 from aquaevo.task.world import LIGHT_BODY, EpisodeSettings, World, build_world
 
@@ -108,14 +109,15 @@ class Evaluator:
         if lights is not None:
             batch.bind("mocap_pos")[:, self._light_mocap, :] = lights
         failed = np.zeros(n, bool)
-        try:
-            batch.step(nstep=self.nstep)
-        except mj_batch.SimulationError as err:  # MuJoCo raised in some simulations
-            failed[err.ids] = True
-        try:
-            batch.forward()  # the control step at t = steps: adds its term of eq. (4)
-        except mj_batch.SimulationError as err:
-            failed[err.ids] = True
+        with engine_timers_off():  # (they only time the stages: no result changes)
+            try:
+                batch.step(nstep=self.nstep)
+            except mj_batch.SimulationError as err:  # MuJoCo raised in some simulations
+                failed[err.ids] = True
+            try:
+                batch.forward()  # the control step at t = steps: adds its term of eq. (4)
+            except mj_batch.SimulationError as err:
+                failed[err.ids] = True
         state = batch.bind("plugin_state")[:, self.world.brain_state]
         fitness = state[:, self._slices["fitness"]].copy()
         flagged = state[:, self._slices["diverged"]] != 0

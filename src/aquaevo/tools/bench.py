@@ -10,6 +10,7 @@ Machines are noisy: the ratios, taken in one run, are the figures to compare.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from dataclasses import replace
@@ -18,6 +19,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from aquaevo._native import engine_timers_off
 from aquaevo.evaluate import Evaluator
 from aquaevo.optim.factory import initial_sampler as experiment_sampler
 from aquaevo.optim.ga import GASettings
@@ -31,6 +33,8 @@ KEYS = (
     "paper_experiment_seconds_estimate", "gymnasium_swimmer_steps_per_s", "bare_limit_seconds",
     "gymnasium_vector_steps_per_s", "gymnasium_sync_vector_steps_per_s",
     "gymnasium_physics_limit_steps_per_s", "physical_water_steps_per_s",
+    "bare_steps_per_s_timers_off", "closed_loop_steps_per_s_timers_off",
+    "ratio_closed_loop_to_bare_timers_off",
 )
 
 
@@ -162,13 +166,18 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         "builtin": builtin_fluid_spec(settings).compile(),
         "closed": build_world(settings).model,
     }
-    rates = dict.fromkeys(models, 0.0)
+    # the bare model and the closed loop also with MuJoCo's stage timers off, as the evaluation
+    # steps (aquaevo._native.engine_timers_off: the same results)
+    runs = [*models, "bare_off", "closed_off"]
+    rates = dict.fromkeys(runs, 0.0)
     for _ in range(repeats):  # interleaved, so that machine noise hits every medium alike
-        for name, model in models.items():
-            if name == "closed":
-                r = _rate(model, nstep, None, 1, genome)
-            else:
-                r = _rate(model, nstep, control, 1)
+        for name in runs:
+            model = models[name.removesuffix("_off")]
+            with engine_timers_off() if name.endswith("_off") else contextlib.nullcontext():
+                if name.startswith("closed"):
+                    r = _rate(model, nstep, None, 1, genome)
+                else:
+                    r = _rate(model, nstep, control, 1)
             rates[name] = max(rates[name], r)
 
     threads = threads or os.cpu_count() or 1
@@ -189,13 +198,17 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         "builtin_fluid_steps_per_s": rates["builtin"],
         "closed_loop_steps_per_s": rates["closed"],
         "ratio_closed_loop_to_bare": rates["closed"] / rates["bare"],
+        "bare_steps_per_s_timers_off": rates["bare_off"],
+        "closed_loop_steps_per_s_timers_off": rates["closed_off"],
+        "ratio_closed_loop_to_bare_timers_off": rates["closed_off"] / rates["bare_off"],
         "episodes_per_s": episodes_per_s,
         "threads": threads,
         "paper_experiment_seconds_estimate": paper_episodes() / episodes_per_s,
         "gymnasium_swimmer_steps_per_s": gymnasium_swimmer_steps_per_s(),
         # the floor: the experiment's physics steps at the bare model's rate on every thread
-        # (same timestep and disabled stages, no water, no brain, perfect thread scaling)
-        "bare_limit_seconds": paper_episodes() * nstep / (rates["bare"] * threads),
+        # (same timestep and disabled stages, no water, no brain, perfect thread scaling; the
+        # stage timers off, as the evaluation runs)
+        "bare_limit_seconds": paper_episodes() * nstep / (rates["bare_off"] * threads),
         "gymnasium_vector_steps_per_s": vec["ours"],
         "gymnasium_sync_vector_steps_per_s": vec["sync"],
         # control steps/s of the bare engine on every thread: the most any env could give
@@ -220,6 +233,9 @@ def format_bench(r: dict) -> str:
         f"  MuJoCo ellipsoid fluid + gravcomp      {rate('builtin_fluid_steps_per_s')}",
         f"  closed loop (water + brain plugin)     {rate('closed_loop_steps_per_s')}",
         f"  ratio closed loop / bare               {r['ratio_closed_loop_to_bare']:>12.2f}",
+        f"  the same, MuJoCo's stage timers off    {rate('bare_steps_per_s_timers_off')} bare, "
+        f"{r['closed_loop_steps_per_s_timers_off']:,.0f} closed loop: ratio "
+        f"{r['ratio_closed_loop_to_bare_timers_off']:.2f}",
         f"  ratio water / built-in fluid           "
         f"{r['water_steps_per_s'] / r['builtin_fluid_steps_per_s']:>12.2f}",
         f"population batch on {r['threads']} threads: {r['episodes_per_s']:.1f} episodes/s",
