@@ -246,7 +246,7 @@ def test_settings_keys_of_the_mjcf_kind(tmp_path):
     assert settings.creature.motor_time_constant == 0.01
     (tmp_path / "b.toml").write_text('[creature]\nkind = "mjcf"\npath = "c.xml"\nsegments = 3\n')
     with pytest.raises(ValueError, match="creature.segments is a key of kind flatfish / eel / "
-                                         "fish / shark, not of kind mjcf"):
+                                         "fish / shark / chain, not of kind mjcf"):
         load_settings(tmp_path / "b.toml")
     (tmp_path / "c.toml").write_text('[creature]\nkind = "mjcf"\n')
     with pytest.raises(ValueError, match="creature.path must name the creature's MJCF file"):

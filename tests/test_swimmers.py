@@ -10,6 +10,7 @@ import pytest
 
 from aquaevo.brain.reference import network_inputs_reference
 from aquaevo.creature import (
+    ChainDesign,
     EelDesign,
     FishDesign,
     FlatfishDesign,
@@ -32,8 +33,15 @@ from aquaevo.tools.gait import random_genomes
 from aquaevo.water import WaterConfig, reference_wrenches
 from aquaevo.water.config import PHYSICAL
 
-BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign(), RayDesign()]
-IDS = [c.kind for c in BUILT_IN]
+# the chain twice: its defaults (three sideways joints and a caudal fin), and one that mixes both
+# bendings, with pectoral fins that pitch and without a caudal fin
+MIXED = ChainDesign(bending=("lateral", "vertical", "lateral"), pectoral_fin=(0.08, 0.15),
+                    caudal_fin=(0.0, 0.0))
+BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign(), RayDesign(), ChainDesign(),
+            MIXED]
+IDS = [c.kind for c in BUILT_IN[:-1]] + ["chain-mixed"]
+NEW = [EelDesign(), FishDesign(), SharkDesign(), RayDesign(), ChainDesign(), MIXED]
+NEW_IDS = ["eel", "fish", "shark", "ray", "chain", "chain-mixed"]
 
 
 def _head_roll(data, body=1):
@@ -109,8 +117,7 @@ def test_eel_and_fish_undulate_sideways_the_flatfish_up_and_down():
     assert heights[-1] == max(heights) and widths[-1] == min(widths)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
-                         ids=["eel", "fish", "shark", "ray"])
+@pytest.mark.parametrize("creature", NEW, ids=NEW_IDS)
 def test_eel_and_fish_right_themselves_in_roll(creature):
     world = build_world(EpisodeSettings(creature=creature), brain=False)
     model, data = world.model, mujoco.MjData(world.model)
@@ -128,8 +135,7 @@ def test_eel_and_fish_right_themselves_in_roll(creature):
     assert _head_roll(data) == pytest.approx(30, abs=0.5)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
-                         ids=["eel", "fish", "shark", "ray"])
+@pytest.mark.parametrize("creature", NEW, ids=NEW_IDS)
 def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     """The brain's inputs (its NumPy twin, held to the plugin by test_brain) see the light
     from the new heads."""
@@ -158,8 +164,7 @@ def test_the_brains_inputs_see_the_light_from_the_new_heads(creature):
     assert np.all(alpha < 0)
 
 
-@pytest.mark.parametrize("creature", [EelDesign(), FishDesign(), SharkDesign(), RayDesign()],
-                         ids=["eel", "fish", "shark", "ray"])
+@pytest.mark.parametrize("creature", NEW, ids=NEW_IDS)
 def test_batch_equals_serial_for_the_new_creatures(creature):
     settings = EpisodeSettings(creature=creature, task=TaskSettings(steps=90))
     genomes = random_genomes(settings, 3, seed=1)
@@ -231,7 +236,7 @@ def test_creature_kinds_from_toml(tmp_path):
                                          r"of kind eel; valid keys for eel are: kind, ballast"):
         creature_from_dict({"kind": "eel", "eye_spacing": 0.1}, _coerce)
     with pytest.raises(ValueError, match="creature.kind must be one of 'flatfish', 'eel', "
-                                         "'fish', 'shark', 'ray', 'mjcf', got 'squid'"):
+                                         "'fish', 'shark', 'ray', 'chain', 'mjcf', got 'squid'"):
         creature_from_dict({"kind": "squid"}, _coerce)
     with pytest.raises(ValueError, match="creature.fin_range is a key of kind shark, not of "
                                          "kind fish"):
@@ -262,11 +267,11 @@ def test_creature_kinds_from_toml(tmp_path):
     assert settings.creature == FishDesign(ballast=0.4)
     assert creature_named("eel") == EelDesign()
     with pytest.raises(ValueError, match="--creature must be one of flatfish, eel, fish, shark, "
-                                         "ray or a path ending in .xml"):
+                                         "ray, chain .* or a path ending in .xml"):
         creature_named("squid")
 
 
-@pytest.mark.parametrize("kind", ["eel", "fish", "shark", "ray"])
+@pytest.mark.parametrize("kind", ["eel", "fish", "shark", "ray", "chain"])
 def test_a_short_evolution_of_each_new_creature_runs_and_resumes(kind, tmp_path):
     base = replace_settings(Settings(creature=creature_named(kind)),
                             ga={"population": 8, "elite": 2, "parents": 2, "random": 2},

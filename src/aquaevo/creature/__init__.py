@@ -1,5 +1,5 @@
 """Creatures, a part a user swaps: ``[creature] kind = "flatfish" | "eel" | "fish" | "shark" |
-"ray" | "mjcf"``.
+"ray" | "chain" | "mjcf"``.
 
 Each kind is one module and one frozen dataclass (its ``[creature]`` keys); every one declares
 what the world, the brain, the evaluation, the replay, the report and the analysis read (see
@@ -16,6 +16,7 @@ import typing
 from pathlib import Path
 
 from aquaevo.creature.base import BodyPlan
+from aquaevo.creature.chain import ChainDesign
 from aquaevo.creature.eel import EelDesign
 from aquaevo.creature.fish import FishDesign
 from aquaevo.creature.flatfish import FlatfishDesign, add_flatfish
@@ -23,9 +24,10 @@ from aquaevo.creature.mjcf import MjcfCreature
 from aquaevo.creature.ray import RayDesign
 from aquaevo.creature.shark import SharkDesign
 
-Creature = FlatfishDesign | EelDesign | FishDesign | SharkDesign | RayDesign | MjcfCreature
+Creature = (FlatfishDesign | EelDesign | FishDesign | SharkDesign | RayDesign | ChainDesign |
+            MjcfCreature)
 KINDS: dict[str, type] = {c.kind: c for c in (FlatfishDesign, EelDesign, FishDesign, SharkDesign,
-                                              RayDesign, MjcfCreature)}
+                                              RayDesign, ChainDesign, MjcfCreature)}
 BUILT_IN = ("flatfish", "eel", "fish", "shark", "ray")
 
 
@@ -73,14 +75,15 @@ def creature_to_dict(creature: Creature) -> dict:
 def creature_named(name: str) -> Creature:
     """``--creature NAME``: a built-in's defaults, or a path ending in .xml (kind mjcf,
     relative to the current directory)."""
-    if name in BUILT_IN:
+    if name in BUILT_IN or name == ChainDesign.kind:
         return KINDS[name]()
     if name.endswith(".xml"):
         return MjcfCreature(path=name)
-    raise ValueError(f"--creature must be one of {', '.join(BUILT_IN)} or a path ending in .xml "
-                     f"(an MJCF creature), got {name!r}")
+    raise ValueError(f"--creature must be one of {', '.join(BUILT_IN)}, chain (the parametric "
+                     f"body's defaults) or a path ending in .xml (an MJCF creature), got "
+                     f"{name!r}")
 
 
-__all__ = ["BUILT_IN", "KINDS", "BodyPlan", "Creature", "EelDesign", "FishDesign",
+__all__ = ["BUILT_IN", "KINDS", "BodyPlan", "ChainDesign", "Creature", "EelDesign", "FishDesign",
            "FlatfishDesign", "MjcfCreature", "RayDesign", "SharkDesign", "add_flatfish",
            "creature_from_dict", "creature_named", "creature_to_dict"]

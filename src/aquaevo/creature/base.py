@@ -185,10 +185,13 @@ def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:
 
 
 def add_servos(spec: mujoco.MjSpec, joints: list[str], names: list[str], *,
-               time_constant: float, torque: float) -> None:
+               time_constant: float, torque) -> None:
     """Velocity servos on ``joints`` with the project's servo rule: kv_j = I_j / tau, so that
-    every servo answers with the same time constant tau (docs/creature.md), torque-limited."""
-    for joint, name, inertia in zip(joints, names, effective_inertias(spec, joints), strict=True):
+    every servo answers with the same time constant tau (docs/creature.md), torque-limited
+    (``torque``: one limit for all, N m, or one per joint)."""
+    torques = [torque] * len(joints) if isinstance(torque, int | float) else list(torque)
+    for joint, name, inertia, torque in zip(joints, names, effective_inertias(spec, joints),
+                                            torques, strict=True):
         act = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_velocity(kv=inertia / time_constant)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE

@@ -1,0 +1,257 @@
+"""``chain``: a parametric body plan that spans the built-ins. A head and 2-8 segments, each box
+its own length, height and width, each joint bending the body sideways (``lateral``: a hinge
+about the body's vertical axis, as the eel's and the fish's) or up and down (``vertical``: about
+its lateral axis, as the flatfish's), each with its own range; optionally a caudal fin (a thin
+plate fixed behind the last segment) and two pectoral fins that pitch (the shark's, on the
+head). The eyes are on the head; the head is ballasted (a righting moment in roll and pitch).
+
+Fair across bodies (for a body evolved with its brain): ``volume`` scales every length so that
+the whole body, fins and eyes included, has that volume (so the same mass: every part is as dense
+as the water), and each servo's torque limit is ``motor_torque_per_area`` times the smaller of
+the two faces its hinge joins (Sims 1994: a muscle's strength grows as its cross-section). A body
+that cannot be built (the eyes off the head, the pectoral fins through the eyes) is refused with
+one error naming the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+
+from aquaevo.creature.base import (
+    WATER_DENSITY,
+    SegmentChain,
+    add_box,
+    add_eyes,
+    add_hinge,
+    add_servos,
+    check_ballast,
+    check_substeps,
+    positive,
+)
+
+# how a joint bends the body, and the hinge axis in the body frame at rest
+BENDING = {"lateral": (0.0, 1.0, 0.0), "vertical": (0.0, 0.0, 1.0)}
+MIN_SEGMENTS, MAX_SEGMENTS = 2, 8
+SIDES = (("left", -1.0), ("right", 1.0))  # eye_left is on the -z flank
+
+
+def _lengths(owner: str, value, n: int) -> tuple[float, ...]:
+    v = tuple(value) if isinstance(value, list | tuple) else None
+    if v is None or len(v) != n:
+        raise ValueError(f"creature.{owner} must be {n} lengths (m), got {value!r}")
+    return tuple(positive("creature", owner, x) for x in v)
+
+
+@dataclass(frozen=True)
+class ChainDesign(SegmentChain):
+    kind: ClassVar[str] = "chain"
+    # (length along x, height along y, width along z), m; the head carries the eyes
+    head: tuple[float, float, float] = (0.30, 0.12, 0.06)
+    # the segments behind it, front first (2 to 8)
+    segments: tuple[tuple[float, float, float], ...] = (
+        (0.20, 0.09, 0.045), (0.15, 0.06, 0.03), (0.12, 0.04, 0.02))
+    # per joint (one in front of each segment): "lateral" (bends sideways) or "vertical"
+    bending: tuple[str, ...] = ("lateral", "lateral", "lateral")
+    joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit either way
+    # a plate fixed behind the last segment: (length along x, height along y), m; (0, 0): none
+    caudal_fin: tuple[float, float] = (0.10, 0.24)
+    fin_thickness: float = 0.01  # m, of every fin plate
+    # two fins on the head's flanks that pitch (the shark's): (chord, span), m; (0, 0): none
+    pectoral_fin: tuple[float, float] = (0.0, 0.0)
+    pectoral_range: float = 45.0  # deg, either way
+    # m^3: every length (fins and eyes included) scaled so that the body has this volume; unset:
+    # the sizes as given
+    volume: float | None = None
+    eye_radius: float = 0.02  # m
+    ballast: float = 0.5  # the head's ventral half is (1 + b) x density, its dorsal (1 - b) x
+    density: float = WATER_DENSITY  # kg/m^3, of every part
+    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
+    # N m per m^2 of the smaller face a hinge joins: 5,000 gives the fish's first hinge (rear
+    # body 0.09 x 0.045 m) its 20 N m
+    motor_torque_per_area: float = 5000.0
+    substeps: int | None = 3  # physics steps per control step (1/180 s, as the eel and the fish)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "head", _lengths("head", self.head, 3))
+        segs = tuple(self.segments) if isinstance(self.segments, list | tuple) else ()
+        if not MIN_SEGMENTS <= len(segs) <= MAX_SEGMENTS:
+            raise ValueError(f"creature.segments must list {MIN_SEGMENTS} to {MAX_SEGMENTS} "
+                             f"boxes behind the head, got {self.segments!r}")
+        object.__setattr__(self, "segments", tuple(
+            _lengths(f"segments[{i}]", s, 3) for i, s in enumerate(segs)))
+        n = len(segs)
+        bending = tuple(self.bending) if isinstance(self.bending, list | tuple) else ()
+        if len(bending) != n or any(b not in BENDING for b in bending):
+            raise ValueError(f"creature.bending must list {n} of {', '.join(map(repr, BENDING))} "
+                             f"(one per joint, front first), got {self.bending!r}")
+        object.__setattr__(self, "bending", bending)
+        ranges = tuple(self.joint_range) if isinstance(self.joint_range, list | tuple) else ()
+        if len(ranges) != n or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                       and 0 < v <= 90 for v in ranges):
+            raise ValueError(f"creature.joint_range must list {n} limits in (0, 90] degrees "
+                             f"(one per joint), got {self.joint_range!r}")
+        object.__setattr__(self, "joint_range", tuple(float(v) for v in ranges))
+        for name in ("caudal_fin", "pectoral_fin"):
+            v = tuple(getattr(self, name)) if isinstance(getattr(self, name), list | tuple) \
+                else ()
+            if len(v) != 2 or not all(isinstance(x, int | float) and not isinstance(x, bool)
+                                      and math.isfinite(x) and x >= 0 for x in v) \
+                    or (min(v) == 0) != (max(v) == 0):
+                raise ValueError(f"creature.{name} must be two lengths > 0 (m), or [0, 0] for "
+                                 f"none, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+        for name in ("fin_thickness", "eye_radius", "density", "motor_time_constant",
+                     "motor_torque_per_area", "pectoral_range"):
+            object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
+        if self.pectoral_range > 90:
+            raise ValueError(f"creature.pectoral_range must be in (0, 90] degrees, got "
+                             f"{self.pectoral_range!r}")
+        object.__setattr__(self, "ballast", check_ballast(self.ballast))
+        check_substeps(self.substeps)
+        if self.volume is not None:
+            target = positive("creature", "volume", self.volume)
+            if abs(self.body_volume / target - 1) > 1e-12:  # (a saved, scaled body stays as is)
+                self._scale((target / self.body_volume) ** (1 / 3))
+            object.__setattr__(self, "volume", target)
+        self._check_buildable()
+
+    def _scale(self, s: float) -> None:
+        for name in ("head", "caudal_fin", "pectoral_fin"):
+            object.__setattr__(self, name, tuple(s * v for v in getattr(self, name)))
+        object.__setattr__(self, "segments", tuple(tuple(s * v for v in seg)
+                                                   for seg in self.segments))
+        for name in ("fin_thickness", "eye_radius"):
+            object.__setattr__(self, name, s * getattr(self, name))
+
+    def _check_buildable(self) -> None:
+        length, height, width = self.head
+        ex, ey = self.eye_position
+        if ex + self.eye_radius > length / 2 or ey + self.eye_radius > height / 2:
+            raise ValueError(f"creature.eye_radius ({self.eye_radius:.4f} m) does not fit on the "
+                             f"head ({length:.3f} x {height:.3f} m; the eyes sit 0.35 of its "
+                             f"length ahead of its centre, a sixth of its height up): a larger "
+                             f"head or smaller eyes")
+        if self.has_pectoral:
+            chord, _ = self.pectoral_fin
+            fx, fy = self.pectoral_position
+            if chord > length:
+                raise ValueError(f"creature.pectoral_fin's chord ({chord:.3f} m) must fit on the "
+                                 f"head's flank (its length {length:.3f} m)")
+            gap = (ey - self.eye_radius) - (fy + self.fin_thickness / 2)
+            if abs(ex - fx) < chord / 2 + self.eye_radius and gap < 0:
+                raise ValueError("creature.pectoral_fin passes through the eyes: a thinner fin "
+                                 "or a taller head")
+
+    # --- geometry -------------------------------------------------------------------------
+
+    @property
+    def eye_position(self) -> tuple[float, float]:
+        """(forward, up) of the eyes from the head's centre, m (on its flanks)."""
+        return 0.35 * self.head[0], self.head[1] / 6
+
+    @property
+    def pectoral_position(self) -> tuple[float, float]:
+        """(forward, up) of the pectoral fins' roots from the head's centre, m."""
+        chord = self.pectoral_fin[0]
+        return min(0.25 * self.head[0], self.head[0] / 2 - chord / 2), -self.head[1] / 4
+
+    @property
+    def has_caudal(self) -> bool:
+        return self.caudal_fin[0] > 0
+
+    @property
+    def has_pectoral(self) -> bool:
+        return self.pectoral_fin[0] > 0
+
+    @property
+    def body_volume(self) -> float:
+        """m^3: every box, fin plate and eye."""
+        v = math.prod(self.head) + sum(math.prod(s) for s in self.segments)
+        if self.has_caudal:
+            v += self.caudal_fin[0] * self.caudal_fin[1] * self.fin_thickness
+        if self.has_pectoral:
+            v += 2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
+        return v + 2 * 4 / 3 * math.pi * self.eye_radius ** 3
+
+    @property
+    def length(self) -> float:
+        return self.head[0] + sum(s[0] for s in self.segments) + \
+            (self.caudal_fin[0] if self.has_caudal else 0.0)
+
+    @property
+    def n_segments(self) -> int:
+        return 1 + len(self.segments)
+
+    @property
+    def body_names(self) -> list[str]:
+        fins = [f"fin_{side}" for side, _ in SIDES] if self.has_pectoral else []
+        return super().body_names + fins
+
+    @property
+    def actuator_names(self) -> list[str]:
+        fins = [f"m_fin_{side}" for side, _ in SIDES] if self.has_pectoral else []
+        return super().actuator_names + fins
+
+    @property
+    def wave_actuators(self) -> list[str]:
+        """The body's hinges (the pectoral fins' pitch is no part of its wave)."""
+        return super().actuator_names
+
+    @property
+    def torques(self) -> list[float]:
+        """N m: each servo's limit, the body's hinges front first, then the pectoral fins."""
+        boxes = [self.head, *self.segments]
+        out = [self.motor_torque_per_area * min(a[1] * a[2], b[1] * b[2])
+               for a, b in zip(boxes[:-1], boxes[1:], strict=True)]
+        if self.has_pectoral:
+            out += [self.motor_torque_per_area * self.pectoral_fin[0] * self.fin_thickness] * 2
+        return out
+
+    # --- building ---------------------------------------------------------------------------
+
+    def build(self, spec: mujoco.MjSpec, start) -> None:
+        length, height, width = self.head
+        colour = (0.5, 0.45, 0.65)
+        head = spec.worldbody.add_body(name="seg0", pos=list(start))
+        head.add_freejoint(name="root")
+        add_box(head, "box0_dorsal", (length, height / 2, width), self.density * (1 - self.ballast),
+                colour + (1,), pos=(0, height / 4, 0))
+        add_box(head, "box0_ventral", (length, height / 2, width),
+                self.density * (1 + self.ballast), colour + (1,), pos=(0, -height / 4, 0))
+        ex, ey = self.eye_position
+        add_eyes(head, [[ex, ey, side * width / 2] for _, side in SIDES], self.eye_radius,
+                 self.density)
+        parent, prev = head, length
+        n = len(self.segments)
+        for i, ((seg_len, h, w), bend, limit) in enumerate(
+                zip(self.segments, self.bending, self.joint_range, strict=True), start=1):
+            body = parent.add_body(name=f"seg{i}", pos=[-(prev + seg_len) / 2, 0, 0])
+            add_hinge(body, f"j{i}", BENDING[bend], (seg_len / 2, 0, 0), limit,
+                      spec.compiler.degree)
+            shade = tuple(c * (1 - 0.5 * i / (n + 1)) for c in colour) + (1,)
+            add_box(body, f"box{i}", (seg_len, h, w), self.density, shade)
+            parent, prev = body, seg_len
+        rear = -prev / 2
+        if self.has_caudal:
+            fin_len, fin_h = self.caudal_fin
+            add_box(parent, "caudal_fin", (fin_len, fin_h, self.fin_thickness), self.density,
+                    (0.35, 0.45, 0.6, 1), pos=(rear - fin_len / 2, 0, 0))
+            rear -= fin_len
+        parent.add_site(name="tip", pos=[rear, 0, 0], size=[0.01, 0, 0])
+        joints = [f"j{i}" for i in range(1, n + 1)]
+        if self.has_pectoral:
+            chord, span = self.pectoral_fin
+            fx, fy = self.pectoral_position
+            for side, sign in SIDES:
+                fin = head.add_body(name=f"fin_{side}", pos=[fx, fy, sign * (width + span) / 2])
+                add_hinge(fin, f"j_fin_{side}", (0, 0, 1), (chord / 4, 0, 0),
+                          self.pectoral_range, spec.compiler.degree)
+                add_box(fin, f"fin_{side}", (chord, self.fin_thickness, span), self.density,
+                        (0.35, 0.45, 0.6, 1))
+                joints.append(f"j_fin_{side}")
+        add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
+                   torque=self.torques)

@@ -1,0 +1,109 @@
+"""The parametric body plan (``[creature] kind = "chain"``): its bendings, its fins, the fairness
+rules (one volume for every body, servo torque from the joint's cross-section), its refusals and
+its TOML round trip. What every creature must do (neutral, righted, sensors, a short evolution)
+is in test_swimmers.py, with two chains among the built-ins."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from aquaevo.creature import ChainDesign, creature_from_dict, creature_to_dict
+from aquaevo.creature.mjcf import geom_volume
+from aquaevo.experiment.settings import _coerce
+from aquaevo.task import EpisodeSettings, build_world
+
+
+def model_of(chain):
+    return build_world(EpisodeSettings(creature=chain), brain=False).model
+
+
+def test_each_joint_bends_the_way_it_is_told():
+    chain = ChainDesign(segments=((0.2, 0.08, 0.04),) * 4,
+                        bending=("vertical", "lateral", "vertical", "lateral"),
+                        joint_range=(10.0, 20.0, 30.0, 40.0), pectoral_fin=(0.08, 0.15))
+    model = model_of(chain)
+    axes = [model.jnt_axis[model.actuator_trnid[i, 0]].tolist() for i in range(model.nu)]
+    assert axes == [[0, 0, 1], [0, 1, 0], [0, 0, 1], [0, 1, 0], [0, 0, 1], [0, 0, 1]]
+    limits = [math.degrees(model.jnt_range[model.actuator_trnid[i, 0], 1]) for i in range(4)]
+    assert limits == pytest.approx([10, 20, 30, 40])
+    assert chain.actuator_names == ["m1", "m2", "m3", "m4", "m_fin_left", "m_fin_right"]
+    assert chain.wave_actuators == ["m1", "m2", "m3", "m4"]
+
+
+def test_one_volume_for_every_body_and_the_same_mass():
+    """volume scales every length (fins and eyes included) by one factor: the built body has
+    exactly that volume, hence the water's mass; a second scaling changes nothing."""
+    for chain in (ChainDesign(volume=0.005),
+                  ChainDesign(volume=0.005, segments=((0.4, 0.05, 0.05),) * 6,
+                              bending=("lateral",) * 6, joint_range=(30.0,) * 6,
+                              pectoral_fin=(0.1, 0.2))):
+        model = model_of(chain)
+        volume = sum(geom_volume(model, g) for g in range(model.ngeom) if model.geom_bodyid[g])
+        assert volume == pytest.approx(0.005, rel=1e-12)
+        assert model.body_mass.sum() == pytest.approx(chain.density * 0.005, rel=1e-12)
+        again = ChainDesign(**{**vars(chain)})
+        assert again == chain
+    small, big = ChainDesign(), ChainDesign(volume=8 * ChainDesign().body_volume)
+    assert big.length == pytest.approx(2 * small.length)
+    assert big.eye_radius == pytest.approx(2 * small.eye_radius)
+
+
+def test_servo_torque_grows_with_the_joints_cross_section():
+    chain = ChainDesign(motor_torque_per_area=1000.0)
+    boxes = [chain.head, *chain.segments]
+    expected = [1000.0 * min(a[1] * a[2], b[1] * b[2])
+                for a, b in zip(boxes[:-1], boxes[1:], strict=True)]
+    model = model_of(chain)
+    assert model.actuator_forcerange[:, 1].tolist() == pytest.approx(expected)
+    # the default gives the fish's first hinge (its rear body: 0.09 x 0.045 m) the fish's 20 N m
+    assert ChainDesign().motor_torque_per_area * 0.09 * 0.045 == pytest.approx(20.25)
+
+
+def test_the_fins_are_where_they_belong():
+    chain = ChainDesign(pectoral_fin=(0.08, 0.15))
+    model = model_of(chain)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    head = model.body("seg0").id
+    tip = model.site("tip").id
+    axis = data.xmat[head].reshape(3, 3)[:, 0]
+    front = data.xpos[head] @ axis + chain.head[0] / 2
+    assert front - data.site_xpos[tip] @ axis == pytest.approx(chain.length)  # behind the caudal
+    for side, sign in (("left", -1), ("right", 1)):
+        fin = model.body(f"fin_{side}").id
+        assert model.body_parentid[fin] == head
+        assert sign * (data.xpos[fin] - data.xpos[head])[2] > chain.head[2] / 2
+    without = ChainDesign(caudal_fin=(0, 0))
+    assert without.length == pytest.approx(sum(s[0] for s in [without.head, *without.segments]))
+    assert "caudal_fin" not in [model_of(without).geom(g).name
+                                for g in range(model_of(without).ngeom)]
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"segments": ((0.2, 0.1, 0.05),)}, "creature.segments must list 2 to 8 boxes"),
+    ({"segments": ((0.2, 0.1, 0.05),) * 9}, "creature.segments must list 2 to 8 boxes"),
+    ({"bending": ("lateral", "sideways", "lateral")}, "creature.bending must list 3 of"),
+    ({"bending": ("lateral",)}, "creature.bending must list 3 of"),
+    ({"joint_range": (30.0, 40.0, 95.0)}, r"creature.joint_range must list 3 limits in \(0, 90\]"),
+    ({"caudal_fin": (0.1, 0.0)}, r"creature.caudal_fin must be two lengths > 0 \(m\), or \[0, 0\]"),
+    ({"head": (0.3, 0.1)}, r"creature.head must be 3 lengths \(m\)"),
+    ({"head": (0.05, 0.12, 0.06)}, "creature.eye_radius .* does not fit on the head"),
+    ({"pectoral_fin": (0.5, 0.1)}, "creature.pectoral_fin's chord .* must fit on the head"),
+    ({"volume": -1.0}, "creature.volume must be a finite number > 0"),
+    ({"motor_torque_per_area": 0.0}, "creature.motor_torque_per_area must be a finite number"),
+])
+def test_a_body_that_cannot_be_built_is_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ChainDesign(**kwargs)
+
+
+def test_the_chain_round_trips_through_its_toml_table():
+    chain = ChainDesign(volume=0.004, bending=("vertical", "lateral", "lateral"),
+                        pectoral_fin=(0.07, 0.12))
+    table = creature_to_dict(chain)
+    assert table["kind"] == "chain" and table["bending"] == ["vertical", "lateral", "lateral"]
+    back = creature_from_dict(table, _coerce)
+    assert back == chain
+    assert np.isclose(back.body_volume, 0.004, rtol=1e-12)
