@@ -179,6 +179,11 @@ def test_other_models_in_the_process_are_undisturbed():
         ({"substeps": "2.5"}, "'substeps' must be an integer"),
         ({"light": "1 2"}, "'light' must be three numbers"),
         ({"r_max": "-1"}, "'r_max' must be a finite number >= 0"),
+        ({"slots": "0 0 1", "nslot": "3"}, "'slots' must give each of the 3 actuators a distinct"),
+        ({"slots": "0 1 5", "nslot": "4"}, r"'slots' must give .* a distinct slot in \[0, 4\)"),
+        ({"slots": "0 1", "nslot": "4"}, "'slots' must give each of the 3 actuators"),
+        ({"nslot": "2"}, "'nslot' must be a finite number >= 3"),
+        ({"nslot": "17"}, "'nslot' must be an integer in \\[3, 16\\]"),
     ],
 )
 def test_bad_brain_config_is_refused(config, message):
@@ -207,3 +212,65 @@ def test_genome_layout_is_the_papers():
     assert parts["phi"].tolist() == [layout.size - 3, layout.size - 2, layout.size - 1]
     with pytest.raises(ValueError, match="flat vector of 2033 floats"):
         layout.unpack(np.zeros(5))
+
+
+def _padded_chains():
+    from aquaevo.creature import ChainDesign
+
+    short = ChainDesign(padded_brain=True, pectoral_fin=(0.08, 0.15),
+                        bending=("lateral", "vertical", "lateral"))
+    long = ChainDesign(padded_brain=True, segments=((0.15, 0.07, 0.04),) * 7,
+                       bending=("lateral",) * 7, joint_range=(35.0,) * 7)
+    return short, long
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["3 joints and fins", "7 joints"])
+def test_a_network_sized_for_more_servos_equals_its_twin(rng, which):
+    """A chain whose brain has the largest chain's 10 servo slots (its joints in the first,
+    its fins in the last two): the plugin's control step is the twin's, slot for slot."""
+    chain = _padded_chains()[which]
+    settings = replace(SETTINGS, creature=chain, brain=BrainConfig(hidden=8, biases=True))
+    world = build_world(settings)
+    n = chain.n_actuators
+    assert world.layout.n_act == 10 and world.layout.n_out == 20
+    sl = state_slices(n, world.layout.n_out)
+    for _ in range(10):
+        model, data = random_state(world, rng)
+        genome = rng.normal(size=world.layout.size) * 0.5
+        phase = rng.uniform(-10, 10, n)
+        data.userdata[:] = genome
+        data.plugin_state[world.brain_state][sl["phase"]] = phase
+        mujoco.mj_forward(model, data)
+        ref = control_step_reference(model, data, genome, settings.brain, world.layout, phase,
+                                     list(world.sensor_sites), world.light,
+                                     settings.physics.control_dt, slots=chain.brain_slots)
+        st = data.plugin_state[world.brain_state]
+        for key in ("R", "Omega", "target", "phase_next"):
+            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(st[sl["inputs"]], ref["inputs"], rtol=1e-12, atol=1e-12)
+        empty = sorted(set(range(10)) - set(chain.brain_slots[0]))
+        assert not st[sl["inputs"]][[6 * s + a for s in empty for a in range(6)]].any()
+
+
+def test_bodies_of_different_servo_counts_share_a_genome_and_ignore_their_empty_slots(rng):
+    """One genome drives both padded chains; genes that only read an empty slot's inputs or
+    write its outputs change nothing, to the bit."""
+    from aquaevo.evaluate import Evaluator
+
+    for chain in _padded_chains():
+        settings = replace(SETTINGS, creature=chain, brain=BrainConfig(hidden=8, biases=True),
+                           task=replace(SETTINGS.task, steps=120))
+        layout = settings.layout
+        assert layout.size == 10 * 7 * 8 + 8 * 8 + 8 + 8 * 20 + 20 + 10
+        genome = random_genomes(settings, 1, seed=4)[0]
+        other = genome.copy()
+        p = layout.unpack(other)  # views into ``other``
+        empty = sorted(set(range(10)) - set(chain.brain_slots[0]))
+        for s in empty:
+            p["W1"][6 * s:6 * s + 6] += 1.0  # the slot's joint inputs (always 0)
+            p["W1"][60 + s] += 1.0  # its phase input
+            p["W2"][:, 2 * s:2 * s + 2] += 1.0  # its outputs (read by no servo)
+            p["b2"][2 * s:2 * s + 2] += 1.0
+            p["phi"][s] += 1.0
+        f = Evaluator(settings, threads=2).evaluate(np.stack([genome, other]), reuse=False)
+        assert f.fitness[0] == f.fitness[1] and np.isfinite(f.fitness[0])

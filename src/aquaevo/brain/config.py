@@ -53,15 +53,20 @@ class BrainConfig:
                 raise ValueError(f"brain.{name} must be true or false, got "
                                  f"{getattr(self, name)!r}")
 
-    def layout(self, n_actuators: int, n_sensors: int) -> GenomeLayout:
-        n_in = 7 * n_actuators + 4 * n_sensors
-        return GenomeLayout(n_in, self.hidden or 2 * n_in, 2 * n_actuators, n_actuators,
-                            self.biases)
+    def layout(self, n_actuators: int, n_sensors: int, n_slots: int | None = None
+               ) -> GenomeLayout:
+        """The genome of a network for ``n_actuators`` servos, or, with ``n_slots``, for that
+        many servo slots (a body with fewer servos leaves some empty: the plugin's ``slots``)."""
+        n = n_slots or n_actuators
+        n_in = 7 * n + 4 * n_sensors
+        return GenomeLayout(n_in, self.hidden or 2 * n_in, 2 * n, n, self.biases)
 
     def plugin_config(self, *, sensors: list[str], light, substeps: int,
-                      light_body: str | None = None) -> dict[str, str]:
+                      light_body: str | None = None,
+                      slots: tuple[list[int], int] | None = None) -> dict[str, str]:
         """The plugin's config; with ``light_body`` (a mocap body) the light is that body's
-        mocap_pos, each simulation's own, and ``light`` only its default."""
+        mocap_pos, each simulation's own, and ``light`` only its default; with ``slots`` (each
+        servo's slot, the number of slots) a network sized for the slots."""
         cfg = {
             "sensors": " ".join(sensors),
             "light": " ".join(repr(float(v)) for v in light),
@@ -77,6 +82,9 @@ class BrainConfig:
             cfg["hidden"] = str(self.hidden)
         if light_body:
             cfg["light_body"] = light_body
+        if slots is not None:
+            cfg["slots"] = " ".join(str(int(i)) for i in slots[0])
+            cfg["nslot"] = str(int(slots[1]))
         return cfg
 
 

@@ -17,6 +17,11 @@
 // (userdata):
 //   [W1 (n_in*n_hidden, row-major), b1 (n_hidden, if biases), W2 (n_hidden*n_out), b2 (n_out, if
 //    biases), phi (n_act)]
+// With the config keys `nslot` = N and `slots` (one slot in [0, N) per actuator, in actuator
+// order) the network is sized for N actuators (n_act above reads N: inputs, outputs, phases)
+// and actuator i uses slot slots[i]; an empty slot's inputs are 0 and its outputs unused. So
+// bodies with different numbers of servos share one genome (co-evolution); the defaults (N =
+// the model's actuators, actuator i in slot i) are the same network, bit for bit.
 // With the config key `external` = 1 the network is outside (a Gymnasium agent's policy): userdata
 // holds [out (n_out, the network's outputs in [-1, 1], interleaved R, Omega per actuator), phi
 // (n_act)], and everything else (inputs, mapping, oscillators, guard, fitness) is the same code.
@@ -60,12 +65,14 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
-  "normalize", "limit_brake", "light_body", "external",
+  "normalize", "limit_brake", "light_body", "external", "slots", "nslot",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
 typedef struct {
   int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize, external;
+  int nslot;                    // the network's actuator slots (>= nact; default nact)
+  int slot[AB_MAX_ACT];         // each actuator's slot (default: its index)
   int nparam;
   mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
   int light_mocap;              // -1: the constant light; else the mocap body holding the light
@@ -197,12 +204,38 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
   c->biases = ab_integer(m, instance, "biases", 0, 0, 1);
   c->normalize = ab_integer(m, instance, "normalize", 1, 0, 1);
   c->limit_brake = ab_number(m, instance, "limit_brake", 0.0, 0);
-  c->nin = 7 * c->nact + 4 * c->nsensor;
-  c->nout = 2 * c->nact;
+  // slots: a network sized for nslot actuators drives these nact, actuator i in slot[i] (its
+  // joint inputs, phase input, outputs and phase gene); an empty slot's inputs are 0 and its
+  // outputs unused, so that bodies with fewer servos share one genome length
+  c->nslot = ab_integer(m, instance, "nslot", c->nact, c->nact, AB_MAX_ACT);
+  const char* sl = ab_str(m, instance, "slots");
+  int used = 0;
+  for (int i = 0; i < c->nact; i++) {
+    if (!sl) {
+      c->slot[i] = i;
+      continue;
+    }
+    char* end = NULL;
+    long v = strtol(sl, &end, 10);
+    if (end == sl || v < 0 || v >= c->nslot || (used >> v) & 1) {
+      mju_error("%s: config key 'slots' must give each of the %d actuators a distinct slot in "
+                "[0, %d), got '%s'", AB_NAME, c->nact, c->nslot, ab_str(m, instance, "slots"));
+    }
+    used |= 1 << v;
+    c->slot[i] = (int)v;
+    sl = end;
+    while (*sl == ' ' || *sl == '\t' || *sl == ',') sl++;
+  }
+  if (sl && *sl) {
+    mju_error("%s: config key 'slots' must give each of the %d actuators a distinct slot in "
+              "[0, %d), got '%s'", AB_NAME, c->nact, c->nslot, ab_str(m, instance, "slots"));
+  }
+  c->nin = 7 * c->nslot + 4 * c->nsensor;
+  c->nout = 2 * c->nslot;
   c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
   c->external = ab_integer(m, instance, "external", 0, 0, 1);
-  c->nparam = c->external ? c->nout + c->nact
-                          : c->nin * c->nhidden + c->nhidden * c->nout + c->nact +
+  c->nparam = c->external ? c->nout + c->nslot
+                          : c->nin * c->nhidden + c->nhidden * c->nout + c->nslot +
                                 (c->biases ? c->nhidden + c->nout : 0);
   if (with_actuators && m->nuserdata < c->nparam) {
     mju_error("%s: the genome needs %d userdata slots (nuserdata), the model has %d", AB_NAME,
@@ -220,8 +253,9 @@ static const mjtNum* ab_light(const abConfig* c, const mjData* d) {
 
 static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, const mjtNum* phi,
                       mjtNum* x) {
-  int k = 0;
+  if (c->nslot > c->nact) memset(x, 0, 7 * c->nslot * sizeof(mjtNum));  // the empty slots
   for (int i = 0; i < c->nact; i++) {
+    int k = 6 * c->slot[i];
     int ch = c->act_child[i], pa = c->act_parent[i];
     // relative rotation of the child from its rest pose relative to the parent
     mjtNum qinv[4], qrel[4], q0inv[4], q[4], rotvec[3];
@@ -242,9 +276,11 @@ static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, cons
   }
   for (int i = 0; i < c->nact; i++) {
     // normalize: the phase wrapped to [-pi, pi), over pi
-    x[k++] = c->normalize ? (phi[i] - 2 * mjPI * floor(phi[i] / (2 * mjPI) + 0.5)) / mjPI
-                          : phi[i];
+    const mjtNum p = phi[c->slot[i]];
+    x[6 * c->nslot + c->slot[i]] = c->normalize
+        ? (p - 2 * mjPI * floor(p / (2 * mjPI) + 0.5)) / mjPI : p;
   }
+  int k = 7 * c->nslot;
   for (int j = 0; j < c->nsensor; j++) {
     int site = c->sensor_site[j];
     int body = m->site_bodyid[site];
@@ -309,7 +345,7 @@ static int ab_state_ok(const abConfig* c, const mjModel* m, const mjData* d) {
 static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtNum* st) {
   const int n = c->nact;
   const mjtNum* genome = d->userdata;
-  const mjtNum* phi = genome + (c->nparam - n);
+  const mjtNum* phi = genome + (c->nparam - c->nslot);  // one phase per slot
   mjtNum* phase = st + S_PHASE;
   mjtNum* phase_p = phase + n;
   mjtNum* R = phase + 2 * n;
@@ -346,9 +382,10 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
     ab_network(c, genome, x, out);
   }
   for (int i = 0; i < n; i++) {
-    R[i] = c->r_max * 0.5 * (out[2 * i] + 1);
-    Omega[i] = c->omega_max * 0.5 * (out[2 * i + 1] + 1);
-    target[i] = R[i] * sin(phase[i] + phi[i]);
+    const int sl = c->slot[i];
+    R[i] = c->r_max * 0.5 * (out[2 * sl] + 1);
+    Omega[i] = c->omega_max * 0.5 * (out[2 * sl + 1] + 1);
+    target[i] = R[i] * sin(phase[i] + phi[sl]);
     phase_p[i] = phase[i] + Omega[i] * dt;
   }
 }

@@ -11,17 +11,19 @@ from aquaevo.brain.config import BrainConfig, GenomeLayout
 S_STEP, S_TIME0, S_FIT, S_DIV, S_FIT_P, S_DIV_P, S_TICKS, S_PHASE = range(8)
 
 
-def state_slices(n_act: int) -> dict[str, slice | int]:
-    """Named parts of the brain's plugin_state for ``n_act`` actuators."""
+def state_slices(n_act: int, n_out: int | None = None) -> dict[str, slice | int]:
+    """Named parts of the brain's plugin_state for ``n_act`` actuators (and a network of
+    ``n_out`` outputs: 2 n_act unless it has more servo slots than servos)."""
     p = S_PHASE
+    n_out = 2 * n_act if n_out is None else n_out
     return {
         "step": S_STEP, "fitness": S_FIT_P, "diverged": S_DIV_P, "ticks": S_TICKS,
         "phase": slice(p, p + n_act), "phase_next": slice(p + n_act, p + 2 * n_act),
         "R": slice(p + 2 * n_act, p + 3 * n_act), "Omega": slice(p + 3 * n_act, p + 4 * n_act),
         "target": slice(p + 4 * n_act, p + 5 * n_act),
         "dist": p + 5 * n_act,  # the control step's term of eq. (4)
-        "out": slice(p + 5 * n_act + 1, p + 7 * n_act + 1),  # the network's raw outputs
-        "inputs": slice(p + 7 * n_act + 1, None),  # its inputs (the rest of the state)
+        "out": slice(p + 5 * n_act + 1, p + 5 * n_act + 1 + n_out),  # the network's raw outputs
+        "inputs": slice(p + 5 * n_act + 1 + n_out, None),  # its inputs (the rest of the state)
     }
 
 
@@ -46,11 +48,25 @@ def _conj(q: np.ndarray) -> np.ndarray:
 def network_inputs_reference(
     model: mujoco.MjModel, data: mujoco.MjData, phi: np.ndarray, sensors: list[int],
     light: np.ndarray, config: BrainConfig | None = None,
+    slots: tuple[list[int], int] | None = None,
 ) -> np.ndarray:
     """The network's inputs (table 1) at the current state, (7 n_act + 4 n_sensor,); with
     ``config.normalize`` angles over the joint's limit, angular velocities over r_max, phases
-    wrapped to [-pi, pi) over pi."""
+    wrapped to [-pi, pi) over pi. With ``slots`` (each servo's slot, the number of slots) the
+    servos' inputs sit in their slots, (7 n_slots + 4 n_sensor,), the empty slots' 0, and
+    ``phi`` has one phase per slot."""
     config = config or BrainConfig()
+    if slots is not None:
+        where, n_slots = slots
+        own = network_inputs_reference(model, data, np.asarray(phi)[list(where)], sensors,
+                                       light, config)
+        n = model.nu
+        x = np.zeros(7 * n_slots + 4 * len(sensors))
+        for i, s in enumerate(where):
+            x[6 * s:6 * s + 6] = own[6 * i:6 * i + 6]
+            x[6 * n_slots + s] = own[6 * n + i]
+        x[7 * n_slots:] = own[7 * n:]
+        return x
     x = []
     for i in range(model.nu):
         joint = model.actuator_trnid[i, 0]
@@ -100,17 +116,20 @@ def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target:
 def control_step_reference(
     model: mujoco.MjModel, data: mujoco.MjData, genome: np.ndarray, config: BrainConfig,
     layout: GenomeLayout, phase: np.ndarray, sensors: list[int], light: np.ndarray,
-    control_dt: float,
+    control_dt: float, slots: tuple[list[int], int] | None = None,
 ) -> dict[str, np.ndarray]:
     """One control step from the current state and oscillator ``phase`` (n_act,): the network's
-    outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase."""
+    outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase (with
+    ``slots``, each servo's from its slot)."""
     p = layout.unpack(genome)
-    x = network_inputs_reference(model, data, p["phi"], sensors, light, config)
+    x = network_inputs_reference(model, data, p["phi"], sensors, light, config, slots)
     hidden = np.tanh(x @ p["W1"] + p["b1"])
     out = np.tanh(hidden @ p["W2"] + p["b2"])
-    R = config.r_max * 0.5 * (out[0::2] + 1)
-    Omega = config.omega_max * 0.5 * (out[1::2] + 1)
+    where = np.arange(model.nu) if slots is None else np.asarray(slots[0])
+    R = config.r_max * 0.5 * (out[2 * where] + 1)
+    Omega = config.omega_max * 0.5 * (out[2 * where + 1] + 1)
+    phi = p["phi"][where]
     return {
         "inputs": x, "outputs": out, "R": R, "Omega": Omega,
-        "target": R * np.sin(phase + p["phi"]), "phase_next": phase + Omega * control_dt,
+        "target": R * np.sin(phase + phi), "phase_next": phase + Omega * control_dt,
     }

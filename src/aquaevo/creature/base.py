@@ -120,6 +120,13 @@ class BodyPlan:
         return self.actuator_names
 
     @property
+    def brain_slots(self) -> tuple[list[int], int] | None:
+        """(each servo's slot, the number of slots) of a network sized for more servos than
+        this body has (a co-evolved body: its genome's length does not depend on the body), or
+        None: one slot per servo, in order."""
+        return None
+
+    @property
     def root(self) -> str:
         return self.body_names[0]
 

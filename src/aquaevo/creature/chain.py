@@ -74,6 +74,10 @@ class ChainDesign(SegmentChain):
     # body 0.09 x 0.045 m) its 20 N m
     motor_torque_per_area: float = 5000.0
     substeps: int | None = 3  # physics steps per control step (1/180 s, as the eel and the fish)
+    # true: the brain is sized for the largest chain (8 joints and the pectoral fins: 10 servo
+    # slots; joint i in slot i - 1, the fins in slots 8 and 9), so that every chain's genome has
+    # one length (a body evolved with its brain); false: one slot per servo
+    padded_brain: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", _lengths("head", self.head, 3))
@@ -112,6 +116,9 @@ class ChainDesign(SegmentChain):
                              f"{self.pectoral_range!r}")
         object.__setattr__(self, "ballast", check_ballast(self.ballast))
         check_substeps(self.substeps)
+        if not isinstance(self.padded_brain, bool):
+            raise ValueError(f"creature.padded_brain must be true or false, got "
+                             f"{self.padded_brain!r}")
         if self.volume is not None:
             target = positive("creature", "volume", self.volume)
             if abs(self.body_volume / target - 1) > 1e-12:  # (a saved, scaled body stays as is)
@@ -200,6 +207,14 @@ class ChainDesign(SegmentChain):
     def wave_actuators(self) -> list[str]:
         """The body's hinges (the pectoral fins' pitch is no part of its wave)."""
         return super().actuator_names
+
+    @property
+    def brain_slots(self) -> tuple[list[int], int] | None:
+        if not self.padded_brain:
+            return None
+        joints = list(range(len(self.segments)))
+        fins = [MAX_SEGMENTS, MAX_SEGMENTS + 1] if self.has_pectoral else []
+        return joints + fins, MAX_SEGMENTS + 2
 
     @property
     def torques(self) -> list[float]:

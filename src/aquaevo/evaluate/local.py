@@ -80,7 +80,8 @@ class Evaluator:
         self._batch: mj_batch.Batch | None = None
         self._cache: dict[bytes, float] = {}  # genome bytes -> fitness, of the last call only
         self._cache_lights: bytes | None = None  # the lights the cache holds (None: task.light)
-        self._slices = state_slices(self.settings.creature.n_actuators)
+        self._slices = state_slices(self.settings.creature.n_actuators,
+                                    self.settings.layout.n_out)
         self._light_mocap = light_mocap(self.world.model)
 
     @property
@@ -228,7 +229,7 @@ def evaluate_serial(genome: np.ndarray, world: World) -> float:
     data.userdata[:] = genome
     mujoco.mj_step(model, data, nstep=world.settings.task.steps * world.settings.physics.substeps)
     mujoco.mj_forward(model, data)
-    s = state_slices(world.settings.creature.n_actuators)
+    s = state_slices(world.settings.creature.n_actuators, world.layout.n_out)
     state = data.plugin_state[world.brain_state]
     if state[s["diverged"]] or warned(data):
         return float("inf")

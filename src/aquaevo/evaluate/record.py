@@ -69,7 +69,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     joints = [model.actuator_trnid[i, 0] for i in range(n)]
     qadr = [model.jnt_qposadr[j] for j in joints]
     dadr = [model.jnt_dofadr[j] for j in joints]
-    sl = state_slices(n)
+    sl = state_slices(n, world.layout.n_out)
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega", "command", "com", "tip",

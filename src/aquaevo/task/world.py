@@ -125,7 +125,9 @@ class EpisodeSettings:
 
     @property
     def layout(self) -> GenomeLayout:
-        return self.brain.layout(self.creature.n_actuators, len(self.creature.sensor_names))
+        slots = self.creature.brain_slots
+        return self.brain.layout(self.creature.n_actuators, len(self.creature.sensor_names),
+                                 slots[1] if slots else None)
 
 
 @dataclass(frozen=True)
@@ -201,7 +203,8 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
         plugin = spec.add_plugin(name="brain", plugin_name=BRAIN_PLUGIN, active=True)
         config = settings.brain.plugin_config(
             sensors=settings.creature.sensor_names, light=settings.task.light,
-            substeps=settings.physics.substeps, light_body=LIGHT_BODY)
+            substeps=settings.physics.substeps, light_body=LIGHT_BODY,
+            slots=settings.creature.brain_slots)
         plugin.config = {**config, "external": "1"} if external else config
     return spec
 

@@ -35,7 +35,7 @@ def joint_speed_excess(settings: EpisodeSettings, genome: np.ndarray) -> float:
     model, data = world.model, mujoco.MjData(world.model)
     data.userdata[:] = genome
     n = settings.creature.n_actuators
-    target = state_slices(n)["target"]
+    target = state_slices(n, world.layout.n_out)["target"]
     dofs = [model.jnt_dofadr[model.actuator_trnid[i, 0]] for i in range(n)]
     speed, command = np.zeros(n), np.zeros(n)
     for _ in range(settings.task.steps):
