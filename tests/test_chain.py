@@ -107,3 +107,44 @@ def test_the_chain_round_trips_through_its_toml_table():
     back = creature_from_dict(table, _coerce)
     assert back == chain
     assert np.isclose(back.body_volume, 0.004, rtol=1e-12)
+
+
+def test_the_body_genome_has_one_length_and_decodes_within_its_bounds():
+    """Any real genes decode to a buildable chain of the genome's volume, with a padded brain
+    (one genome length for every body), its counts, sizes and ranges inside the bounds."""
+    from aquaevo.creature.chain import MAX_SEGMENTS, ChainGenome
+
+    template = ChainDesign(segments_bounds=(3, 6), joint_range_bounds=(20.0, 50.0))
+    genome = ChainGenome(template, volume=0.005)
+    assert genome.size == 50
+    rng = np.random.default_rng(2)
+    sizes, keys = set(), set()
+    for scale in (0.5, 2.0, 50.0):  # extreme genes saturate at the bounds
+        for genes in rng.normal(size=(40, genome.size)) * scale:
+            body = genome.decode(genes)
+            assert body == genome.decode(genes.copy())
+            assert 3 <= len(body.segments) <= 6 and body.padded_brain
+            assert all(20.0 <= r <= 50.0 for r in body.joint_range)
+            assert body.body_volume == pytest.approx(0.005, rel=1e-12)
+            world = build_world(EpisodeSettings(creature=body))
+            sizes.add(world.layout.size)
+            keys.add(genome.layout_key(body))
+    assert len(sizes) == 1  # every body, one brain
+    assert {k[0] for k in keys} == {3, 4, 5, 6} and {k[2] for k in keys} == {False, True}
+    assert MAX_SEGMENTS == 8
+    with pytest.raises(ValueError, match="a chain's body genes must be 50 finite numbers"):
+        genome.decode(np.zeros(49))
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"segments_bounds": (1, 8)}, r"creature.segments_bounds must be two integers lo <= hi "
+                                  r"within \[2, 8\]"),
+    ({"segments_bounds": (5, 4)}, "creature.segments_bounds must be two integers"),
+    ({"length_bounds": (0.3, 0.1)}, "creature.length_bounds must be two numbers 0 < lo <= hi"),
+    ({"joint_range_bounds": (10.0, 120.0)}, "creature.joint_range_bounds must be two numbers "
+                                            "0 < lo <= hi <= 90"),
+    ({"caudal_fin_bounds": ((0.02, 0.2),)}, "creature.caudal_fin_bounds must be two pairs"),
+])
+def test_bad_gene_bounds_are_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ChainDesign(**kwargs)

@@ -16,7 +16,7 @@ one error naming the key.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import mujoco
@@ -78,6 +78,18 @@ class ChainDesign(SegmentChain):
     # slots; joint i in slot i - 1, the fins in slots 8 and 9), so that every chain's genome has
     # one length (a body evolved with its brain); false: one slot per servo
     padded_brain: bool = False
+    # the body genome's bounds (a body evolved with its brain, ``[morphology] evolve = true``:
+    # ChainGenome): segments behind the head, each box's length, height and width (m, before the
+    # body is scaled to its volume), each joint's range (deg), the fins' two sizes (m)
+    segments_bounds: tuple[int, int] = (MIN_SEGMENTS, MAX_SEGMENTS)
+    length_bounds: tuple[float, float] = (0.05, 0.40)
+    height_bounds: tuple[float, float] = (0.02, 0.20)
+    width_bounds: tuple[float, float] = (0.01, 0.10)
+    joint_range_bounds: tuple[float, float] = (10.0, 60.0)
+    caudal_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.02, 0.20),
+                                                                          (0.05, 0.40))
+    pectoral_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.03, 0.15),
+                                                                            (0.05, 0.30))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", _lengths("head", self.head, 3))
@@ -119,12 +131,41 @@ class ChainDesign(SegmentChain):
         if not isinstance(self.padded_brain, bool):
             raise ValueError(f"creature.padded_brain must be true or false, got "
                              f"{self.padded_brain!r}")
+        self._check_bounds()
         if self.volume is not None:
             target = positive("creature", "volume", self.volume)
             if abs(self.body_volume / target - 1) > 1e-12:  # (a saved, scaled body stays as is)
                 self._scale((target / self.body_volume) ** (1 / 3))
             object.__setattr__(self, "volume", target)
         self._check_buildable()
+
+    def _check_bounds(self) -> None:
+        lo, hi = (tuple(self.segments_bounds) + (None, None))[:2]
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi)) or \
+                len(self.segments_bounds) != 2 or not MIN_SEGMENTS <= lo <= hi <= MAX_SEGMENTS:
+            raise ValueError(f"creature.segments_bounds must be two integers lo <= hi within "
+                             f"[{MIN_SEGMENTS}, {MAX_SEGMENTS}], got {self.segments_bounds!r}")
+        object.__setattr__(self, "segments_bounds", (lo, hi))
+
+        def pair(name, value, top=math.inf):
+            v = tuple(value) if isinstance(value, list | tuple) else ()
+            if len(v) != 2 or not all(isinstance(x, int | float) and not isinstance(x, bool)
+                                      and math.isfinite(x) for x in v) \
+                    or not 0 < v[0] <= v[1] <= top:
+                bound = "" if top == math.inf else f" <= {top:g}"
+                raise ValueError(f"creature.{name} must be two numbers 0 < lo <= hi{bound}, got "
+                                 f"{value!r}")
+            return float(v[0]), float(v[1])
+
+        for name in ("length_bounds", "height_bounds", "width_bounds"):
+            object.__setattr__(self, name, pair(name, getattr(self, name)))
+        object.__setattr__(self, "joint_range_bounds",
+                           pair("joint_range_bounds", self.joint_range_bounds, 90))
+        for name in ("caudal_fin_bounds", "pectoral_fin_bounds"):
+            v = getattr(self, name)
+            if not isinstance(v, list | tuple) or len(v) != 2:
+                raise ValueError(f"creature.{name} must be two pairs [lo, hi] (m), got {v!r}")
+            object.__setattr__(self, name, tuple(pair(name, x) for x in v))
 
     def _scale(self, s: float) -> None:
         for name in ("head", "caudal_fin", "pectoral_fin"):
@@ -270,3 +311,74 @@ class ChainDesign(SegmentChain):
                 joints.append(f"j_fin_{side}")
         add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
                    torque=self.torques)
+
+
+def _unit(g: float) -> float:
+    """A gene (any real number: the optimizers' Gaussian steps) to (0, 1), smoothly."""
+    return 0.5 * (1.0 + math.tanh(g))
+
+
+@dataclass(frozen=True)
+class ChainGenome:
+    """The body genes of a chain evolved with its brain: a fixed number of reals for every body
+    the bounds allow (the optimizers need one dimension), decoded to a ChainDesign of the given
+    ``volume`` with a padded brain (one genome length for every body).
+
+    Genes, each squashed to (0, 1) by (1 + tanh g) / 2 and mapped to its bound: the number of
+    segments; the head's length, height and width; per segment (8, the unused ones ignored) its
+    three; per joint (8) its bending (lateral below one half, vertical above) and its range; the
+    caudal fin's presence (above one half) and two sizes; the pectoral fins' presence and two
+    sizes. The eyes, the fin plates' thickness and the pectoral chord follow the head (the eyes'
+    radius at most a quarter of its height and a tenth of its length, the plates at most a
+    quarter of its height thick, the chord at most its length), so that every decoded body can
+    be built; one that still cannot raises ValueError, which the evaluation scores worst and
+    counts."""
+
+    template: ChainDesign
+    volume: float
+
+    N_GENES: ClassVar[int] = 1 + 3 + 3 * MAX_SEGMENTS + 2 * MAX_SEGMENTS + 3 + 3
+
+    @property
+    def size(self) -> int:
+        return self.N_GENES
+
+    def decode(self, genes) -> ChainDesign:
+        genes = [float(g) for g in genes]
+        if len(genes) != self.N_GENES or not all(math.isfinite(g) for g in genes):
+            raise ValueError(f"a chain's body genes must be {self.N_GENES} finite numbers, got "
+                             f"{len(genes)}")
+        t = self.template
+        it = iter(genes)
+
+        def value(bounds):
+            lo, hi = bounds
+            return lo + _unit(next(it)) * (hi - lo)
+
+        lo, hi = t.segments_bounds
+        n = min(hi, lo + int(_unit(next(it)) * (hi - lo + 1)))
+        head = (value(t.length_bounds), value(t.height_bounds), value(t.width_bounds))
+        boxes = [(value(t.length_bounds), value(t.height_bounds), value(t.width_bounds))
+                 for _ in range(MAX_SEGMENTS)]
+        joints = [("vertical" if _unit(next(it)) > 0.5 else "lateral",
+                   value(t.joint_range_bounds)) for _ in range(MAX_SEGMENTS)]
+        caudal = _unit(next(it)) > 0.5
+        caudal_fin = (value(t.caudal_fin_bounds[0]), value(t.caudal_fin_bounds[1]))
+        pectoral = _unit(next(it)) > 0.5
+        pectoral_fin = (value(t.pectoral_fin_bounds[0]), value(t.pectoral_fin_bounds[1]))
+        # parts that must fit on the head follow it: the eyes within it, the pectoral chord
+        # along its flank, the fin plates thinner than a quarter of it
+        eye = min(t.eye_radius, 0.25 * head[1], 0.1 * head[0])
+        thickness = min(t.fin_thickness, 0.25 * head[1])
+        pectoral_fin = (min(pectoral_fin[0], head[0]), pectoral_fin[1])
+        return replace(
+            t, head=head, segments=tuple(boxes[:n]), eye_radius=eye, fin_thickness=thickness,
+            bending=tuple(b for b, _ in joints[:n]), joint_range=tuple(r for _, r in joints[:n]),
+            caudal_fin=caudal_fin if caudal else (0.0, 0.0),
+            pectoral_fin=pectoral_fin if pectoral else (0.0, 0.0),
+            volume=self.volume, padded_brain=True)
+
+    def layout_key(self, body: ChainDesign) -> tuple:
+        """What a batch of bodies must share (one compiled model's sizes): the segments, the
+        fins. Bodies with the same key differ only in sizes, ranges and bendings."""
+        return (len(body.segments), body.has_caudal, body.has_pectoral)
