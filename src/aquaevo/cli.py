@@ -204,11 +204,12 @@ def _replay(args: argparse.Namespace) -> int:
         settings = saved_settings(run_dir).episode
         if args.light is not None:
             settings = replace(settings, task=replace(settings.task, light=args.light))
-        size = settings.layout.size
+        size = settings.genome_size
         if args.genome:
             genome, info = load_genome(Path(args.genome), size)
         else:
             genome, info = load_elite(run_dir, size)
+        settings, genome = settings.body_of(genome)  # (its body, if the body evolved)
     except (RunError, ValueError) as err:
         print(f"aquaevo replay: error: {err}", file=sys.stderr)
         return 2
@@ -238,17 +239,19 @@ class _Refused(Exception):
 
 
 def _run_elite(command: str, run_dir):
-    """(the run's settings, elite genome, its info) of a run directory, or _Refused."""
+    """(the run's settings, the elite's episode, its brain genome, its info) of a run directory
+    (the episode of the elite's own body where the body evolved), or _Refused."""
     from aquaevo.experiment.errors import RunError
     from aquaevo.experiment.rundir import load_elite, saved_settings
 
     try:
         settings = saved_settings(run_dir)
-        genome, info = load_elite(run_dir, settings.episode.layout.size)
+        genome, info = load_elite(run_dir, settings.episode.genome_size)
+        episode, genome = settings.episode.body_of(genome)
     except (RunError, ValueError) as err:
         print(f"aquaevo {command}: error: {err}", file=sys.stderr)
         raise _Refused from None
-    return settings, genome, info
+    return settings, episode, genome, info
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -260,8 +263,8 @@ def _report(args: argparse.Namespace) -> int:
     from aquaevo.tools.report import write_report
 
     run_dir = Path(args.dir)
-    run, genome, info = _run_elite("report", run_dir)
-    world = build_world(run.episode)
+    run, episode, genome, info = _run_elite("report", run_dir)
+    world = build_world(episode)
     rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
     if not (run_dir / "replay.html").exists():
         write_replay_html(run_dir / "replay.html", replay_data(
@@ -280,8 +283,7 @@ def _analyze(args: argparse.Namespace) -> int:
 
     from aquaevo.measure.analysis import analyze, format_analysis
 
-    run, genome, _ = _run_elite("analyze", Path(args.dir))
-    settings = run.episode
+    run, settings, genome, _ = _run_elite("analyze", Path(args.dir))
     if args.light is not None:
         settings = replace(settings, task=replace(settings.task, light=args.light))
     result = analyze(genome, settings)
@@ -294,8 +296,7 @@ def _phototaxis(args: argparse.Namespace) -> int:
 
     from aquaevo.measure.phototaxis import format_phototaxis, phototaxis
 
-    run, genome, _ = _run_elite("phototaxis", Path(args.dir))
-    settings = run.episode
+    run, settings, genome, _ = _run_elite("phototaxis", Path(args.dir))
     doc = phototaxis(genome, settings, run_seed=run.run.seed, n_lights=args.n_lights,
                      seed=args.seed)
     print(json.dumps(doc, indent=2) if args.json else format_phototaxis(doc, settings.task.start))

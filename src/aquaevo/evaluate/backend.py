@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from aquaevo.evaluate.local import Evaluator
+from aquaevo.evaluate.ray import RayError
 from aquaevo.task.world import EpisodeSettings
 
 
@@ -31,6 +32,13 @@ def make_evaluator(episode: EpisodeSettings, threads: int | None, backend: Backe
     """The Evaluator of ``episode`` on ``backend`` (None: local), and a function that releases
     the backend. Raises ``aquaevo.evaluate.ray.RayError`` (``RayLost`` for a lost cluster) when
     Ray cannot serve."""
+    if episode.morphology.evolve:
+        if backend is not None and backend.kind != "local":
+            raise RayError("the Ray backend does not evaluate bodies that evolve yet "
+                           "([morphology] evolve = true): run it with --backend local")
+        from aquaevo.evaluate.bodies import BodyEvaluator
+
+        return BodyEvaluator(episode, threads=threads), lambda: None
     if backend is None or backend.kind == "local":
         return Evaluator(episode, threads=threads), lambda: None
     from aquaevo.evaluate.ray import RayPool

@@ -62,7 +62,50 @@ def check_genomes(genomes: np.ndarray, size: int) -> np.ndarray:
     return np.ascontiguousarray(genomes)
 
 
-class Evaluator:
+class Reusing:
+    """What every evaluator shares: with ``reuse``, a genome identical to one of the previous
+    call keeps its fitness (evaluation is deterministic) and is not simulated; the cache can be
+    saved in a checkpoint. Needs ``genome_size`` and ``self._cache``, ``self._cache_lights``."""
+
+    def _reusing(self, genomes: np.ndarray, lights: bytes | None, reuse: bool,
+                 simulate) -> Evaluation:
+        """``simulate(genomes) -> (fitness, diverged)`` on the genomes not known from the previous
+        call on the same lights; the cache then holds this call's population (bounded)."""
+        if lights != self._cache_lights:
+            self._cache, self._cache_lights = {}, lights
+        keys = [g.tobytes() for g in genomes]
+        known = np.array([reuse and k in self._cache for k in keys], bool)
+        fitness = np.empty(len(genomes))
+        diverged = np.zeros(len(genomes), bool)
+        todo = np.flatnonzero(~known)
+        episodes = 0
+        if len(todo):
+            f, dv, episodes = simulate(genomes[todo])
+            fitness[todo], diverged[todo] = f, dv
+        for i in np.flatnonzero(known):
+            fitness[i] = self._cache[keys[i]]
+            diverged[i] = not np.isfinite(fitness[i])
+        self._cache = dict(zip(keys, fitness.tolist(), strict=True))
+        return Evaluation(fitness, diverged, known, episodes)
+
+    def cache_state(self) -> dict:
+        """What ``reuse`` knows (the last call's genomes and fitness, and its lights), for a
+        checkpoint: a resumed run then reuses (and counts) exactly what an undisturbed one does."""
+        genomes = [np.frombuffer(k, np.float64) for k in self._cache]
+        return {"genomes": np.array(genomes).reshape(len(genomes), self.genome_size),
+                "fitness": np.array(list(self._cache.values()), np.float64),
+                "lights": None if self._cache_lights is None else
+                np.frombuffer(self._cache_lights, np.float64).reshape(-1, 3).tolist()}
+
+    def load_cache_state(self, state: dict) -> None:
+        genomes = np.asarray(state["genomes"], np.float64).reshape(-1, self.genome_size)
+        self._cache = dict(zip((g.tobytes() for g in genomes),
+                               np.asarray(state["fitness"], np.float64).tolist(), strict=True))
+        self._cache_lights = (None if state["lights"] is None else
+                              np.asarray(state["lights"], np.float64).tobytes())
+
+
+class Evaluator(Reusing):
     """Evaluates populations of genomes for one world, on ``threads`` threads (default: all)."""
 
     def __init__(self, settings: EpisodeSettings | None = None, *, threads: int | None = None,
@@ -134,44 +177,6 @@ class Evaluator:
             return *self._simulate(batch), len(batch)
 
         return self._reusing(check_genomes(genomes, self.genome_size), None, reuse, simulate)
-
-    def _reusing(self, genomes: np.ndarray, lights: bytes | None, reuse: bool,
-                 simulate) -> Evaluation:
-        """``simulate(genomes) -> (fitness, diverged)`` on the genomes not known from the previous
-        call on the same lights; the cache then holds this call's population (bounded)."""
-        if lights != self._cache_lights:
-            self._cache, self._cache_lights = {}, lights
-        keys = [g.tobytes() for g in genomes]
-        known = np.array([reuse and k in self._cache for k in keys], bool)
-        fitness = np.empty(len(genomes))
-        diverged = np.zeros(len(genomes), bool)
-        todo = np.flatnonzero(~known)
-        episodes = 0
-        if len(todo):
-            f, dv, episodes = simulate(genomes[todo])
-            fitness[todo], diverged[todo] = f, dv
-        for i in np.flatnonzero(known):
-            fitness[i] = self._cache[keys[i]]
-            diverged[i] = not np.isfinite(fitness[i])
-        self._cache = dict(zip(keys, fitness.tolist(), strict=True))
-        return Evaluation(fitness, diverged, known, episodes)
-
-    def cache_state(self) -> dict:
-        """What ``reuse`` knows (the last call's genomes and fitness, and its lights), for a
-        checkpoint: a resumed run then reuses (and counts) exactly what an undisturbed one does."""
-        genomes = [np.frombuffer(k, np.float64) for k in self._cache]
-        return {"genomes": np.array(genomes).reshape(len(genomes), self.genome_size),
-                "fitness": np.array(list(self._cache.values()), np.float64),
-                "lights": None if self._cache_lights is None else
-                np.frombuffer(self._cache_lights, np.float64).reshape(-1, 3).tolist()}
-
-    def load_cache_state(self, state: dict) -> None:
-        genomes = np.asarray(state["genomes"], np.float64).reshape(-1, self.genome_size)
-        self._cache = dict(zip((g.tobytes() for g in genomes),
-                               np.asarray(state["fitness"], np.float64).tolist(), strict=True))
-        self._cache_lights = (None if state["lights"] is None else
-                              np.asarray(state["lights"], np.float64).tobytes())
-
 
     def evaluate_multi(self, genomes: np.ndarray, lights, *, reuse: bool = True) -> Evaluation:
         """Fitness over several lights (K, 3): with K = 1 eq. (4) for that light; with more, the

@@ -7,6 +7,7 @@ rewritten from it and the lost generation recomputed, identically (evaluation is
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -67,9 +68,10 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         log(line)
         if warn is not None:
             warn(line)
-    layout = settings.episode.layout
+    layout = settings.episode.layout  # (the brain's genes end the genome: its phases last)
     opt = make_optimizer(settings.optimizer.kind, getattr(settings, settings.optimizer.section),
-                         size=layout.size, phases=layout.n_act, seed=settings.run.seed,
+                         size=settings.episode.genome_size, phases=layout.n_act,
+                         seed=settings.run.seed,
                          generations=settings.run.generations)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
@@ -180,12 +182,16 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
         raise
     bar.close()
     overhead = 1 - eval_time / total_time if total_time else 0.0
+    if getattr(evaluator, "refused", 0):
+        log(f"{evaluator.refused} bodies could not be built (each scored inf); "
+            f"{evaluator.compiled} were")
     log(f"finished: best {opt.best_fitness!r} (generation {opt.best_generation}); bookkeeping and "
         f"I/O {100 * overhead:.2f} % of generation time")
     convergence, warning = None, ("warning: every individual diverged (scored inf): there is no "
                                   "elite to check for timestep convergence")
     if opt.best_genome is not None:
-        convergence = timestep_convergence(opt.best_genome, settings.episode, threads=threads)
+        episode, genome = settings.episode.body_of(opt.best_genome)  # (its body, if it evolves)
+        convergence = timestep_convergence(genome, episode, threads=threads)
         log(f"elite at dt/2: {convergence['fitness_half_dt']!r}, at dt/4: "
             f"{convergence['fitness_quarter_dt']!r} (changes "
             f"{convergence['change_half_dt']:.4%}, {convergence['change_quarter_dt']:.4%}): "
@@ -207,7 +213,10 @@ def creature_warnings(settings: Settings) -> list[str]:
     line = settings.creature.density_warning(settings.water.density)
     if line:
         out.append(line)
-    line = servo_stability(build_world(settings.episode, brain=False).model)
+    episode = settings.episode
+    if episode.morphology.evolve:  # the template body (each evolved body is checked as it goes)
+        episode = dataclasses.replace(episode, morphology=type(episode.morphology)())
+    line = servo_stability(build_world(episode, brain=False).model)
     if line:
         out.append(line)
     return out

@@ -18,6 +18,7 @@ from typing import Any
 
 from aquaevo.brain.config import BrainConfig
 from aquaevo.creature import Creature, FlatfishDesign, creature_from_dict, creature_to_dict
+from aquaevo.creature.morphology import MorphologySettings
 from aquaevo.optim.base import OptimizerSettings
 from aquaevo.optim.cmaes import CMAESSettings, check_size
 from aquaevo.optim.factory import optimizer_label as label
@@ -51,6 +52,7 @@ class Settings:
     creature: Creature = field(default_factory=FlatfishDesign)
     brain: BrainConfig = field(default_factory=BrainConfig)
     task: TaskSettings = field(default_factory=TaskSettings)
+    morphology: MorphologySettings = field(default_factory=MorphologySettings)
     optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
     ga: GASettings = field(default_factory=GASettings)
     cmaes: CMAESSettings = field(default_factory=CMAESSettings)
@@ -59,7 +61,7 @@ class Settings:
 
     def __post_init__(self) -> None:
         episode = self.episode  # checks what involves several sections, e.g. lights
-        check_size(self.optimizer.kind, episode.layout.size)
+        check_size(self.optimizer.kind, episode.genome_size)
         if self.optimizer.kind == "nevergrad":
             self.nevergrad.check()
 
@@ -70,7 +72,8 @@ class Settings:
 
     @property
     def episode(self) -> EpisodeSettings:
-        return EpisodeSettings(self.water, self.physics, self.creature, self.brain, self.task)
+        return EpisodeSettings(self.water, self.physics, self.creature, self.brain, self.task,
+                               self.morphology)
 
 
 def _type_name(tp) -> str:

@@ -113,8 +113,9 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         from aquaevo.measure.analysis import analyze
 
         settings = saved_settings(run_dir)
-        genome, _ = load_elite(run_dir, settings.episode.layout.size)
-        analysis.write_text(json.dumps(analyze(genome, settings.episode), indent=2) + "\n")
+        genome, _ = load_elite(run_dir, settings.episode.genome_size)
+        episode, genome = settings.episode.body_of(genome)
+        analysis.write_text(json.dumps(analyze(genome, episode), indent=2) + "\n")
     return done
 
 

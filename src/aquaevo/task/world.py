@@ -18,6 +18,7 @@ from aquaevo.brain.config import PLUGIN_NAME as BRAIN_PLUGIN
 from aquaevo.brain.config import BrainConfig, GenomeLayout
 from aquaevo.creature import Creature, FlatfishDesign
 from aquaevo.creature.base import substeps_in
+from aquaevo.creature.morphology import MorphologySettings, body_genome
 from aquaevo.physics import PhysicsSettings
 from aquaevo.water.config import WaterConfig
 from aquaevo.water.mjcf import add_water
@@ -107,8 +108,11 @@ class EpisodeSettings:
     creature: Creature = field(default_factory=FlatfishDesign)
     brain: BrainConfig = field(default_factory=BrainConfig)
     task: TaskSettings = field(default_factory=TaskSettings)
+    morphology: MorphologySettings = field(default_factory=MorphologySettings)
 
     def __post_init__(self) -> None:
+        if self.morphology.evolve:
+            body_genome(self.creature)  # refuses a creature that is not a chain
         if self.task.n_lights and self.task.light_distance_m[0] < self.creature.length:
             raise ValueError(f"task.light_distance_m = {list(self.task.light_distance_m)} puts "
                              f"lights inside the creature (its body length is "
@@ -125,9 +129,37 @@ class EpisodeSettings:
 
     @property
     def layout(self) -> GenomeLayout:
-        slots = self.creature.brain_slots
-        return self.brain.layout(self.creature.n_actuators, len(self.creature.sensor_names),
+        """The brain's genome (for a body that evolves: the padded brain every body has)."""
+        creature = replace(self.creature, padded_brain=True) if self.morphology.evolve \
+            else self.creature
+        slots = creature.brain_slots
+        return self.brain.layout(creature.n_actuators, len(creature.sensor_names),
                                  slots[1] if slots else None)
+
+    @property
+    def body_genes(self) -> int:
+        """Genes of the body before the brain's (0 unless the body evolves)."""
+        return body_genome(self.creature).size if self.morphology.evolve else 0
+
+    @property
+    def genome_size(self) -> int:
+        """The whole genome: the body's genes (if it evolves), then the brain's."""
+        return self.body_genes + self.layout.size
+
+    def body_of(self, genome) -> tuple[EpisodeSettings, np.ndarray]:
+        """The episode of one genome's body and that body's brain genes: for a body that
+        evolves, its decoded chain (ValueError if it cannot be built); else this episode and the
+        genome as it is."""
+        genome = np.asarray(genome, dtype=np.float64)
+        if not self.morphology.evolve:
+            return self, genome
+        if genome.shape != (self.genome_size,):
+            raise ValueError(f"a genome must be a flat vector of {self.genome_size} floats (body "
+                             f"{self.body_genes}, brain {self.layout.size}), got shape "
+                             f"{genome.shape}")
+        n = self.body_genes
+        body = body_genome(self.creature).decode(genome[:n])
+        return replace(self, creature=body, morphology=MorphologySettings()), genome[n:]
 
 
 @dataclass(frozen=True)
@@ -239,6 +271,9 @@ def _add_cameras(spec: mujoco.MjSpec, settings: EpisodeSettings) -> None:
 def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True,
                 external: bool = False) -> World:
     settings = settings or EpisodeSettings()
+    if settings.morphology.evolve:
+        raise ValueError("an episode whose body evolves has a world per genome: build the "
+                         "world of EpisodeSettings.body_of(genome)[0]")
     model = build_spec(settings, brain=brain, external=external).compile()
     sites = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
                   for n in settings.creature.sensor_names)

@@ -31,7 +31,8 @@ def run_checks(water: WaterConfig | None = None, *, creature: bool = True,
         from aquaevo.tools.gait import creature_checks
 
         settings = saved_settings(Path(run_dir)).episode
-        genome, _ = load_elite(Path(run_dir), settings.layout.size)
+        genome, _ = load_elite(Path(run_dir), settings.genome_size)
+        settings, genome = settings.body_of(genome)
         checks += creature_checks(genome[None], settings, label=f"elite_{Path(run_dir).name}_",
                                   per_genome=True)
     return checks

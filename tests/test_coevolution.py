@@ -1,0 +1,147 @@
+"""Bodies that evolve with their brains ([morphology] evolve = true): the joint genome, the
+evaluation of a population of different bodies (each on its own model, equal to its serial
+episode, deterministic across threads), refused bodies, and a short run through the CLI that
+resumes, replays and analyses its elite's own body."""
+
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from aquaevo.brain.config import BrainConfig
+from aquaevo.creature import ChainDesign
+from aquaevo.creature.morphology import MorphologySettings
+from aquaevo.evaluate import evaluate_serial
+from aquaevo.evaluate.bodies import BodyEvaluator
+from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.water import WaterConfig, reference_wrenches
+
+SETTINGS = EpisodeSettings(creature=ChainDesign(), brain=BrainConfig(hidden=4, biases=True),
+                           task=TaskSettings(steps=60), morphology=MorphologySettings(True))
+
+
+def genomes(n, seed=0, settings=SETTINGS):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n, settings.genome_size)) * 0.5
+
+
+def test_the_joint_genome_is_the_body_then_the_brain():
+    s = SETTINGS
+    assert s.body_genes == 50 and s.genome_size == 50 + s.layout.size
+    g = genomes(1)[0]
+    episode, brain = s.body_of(g)
+    assert not episode.morphology.evolve and episode.creature.padded_brain
+    assert np.array_equal(brain, g[50:]) and episode.layout == s.layout
+    with pytest.raises(ValueError, match="an episode whose body evolves has a world per genome"):
+        build_world(s)
+    with pytest.raises(ValueError, match='morphology.evolve = true needs \\[creature\\] kind = '
+                                         '"chain"'):
+        EpisodeSettings(morphology=MorphologySettings(True))
+    with pytest.raises(ValueError, match="a genome must be a flat vector of"):
+        s.body_of(g[:-1])
+
+
+def test_a_population_of_bodies_equals_each_bodys_serial_episode_on_any_thread_count():
+    pop = genomes(6, seed=1)
+    pop[3] = pop[1]  # a clone: one compiled world serves both
+    one = BodyEvaluator(SETTINGS, threads=1)
+    f1 = one.evaluate(pop, reuse=False).fitness
+    two = BodyEvaluator(SETTINGS, threads=2)
+    f2 = two.evaluate(pop, reuse=False).fitness
+    assert f1.tobytes() == f2.tobytes() and np.all(np.isfinite(f1))
+    assert two.compiled == 5 and two.refused == 0
+    for g, f in zip(pop, f1, strict=True):
+        episode, brain = SETTINGS.body_of(g)
+        assert evaluate_serial(brain, build_world(episode)) == f
+    assert len({SETTINGS.body_of(g)[0].creature.length for g in pop}) == 5  # different bodies
+
+
+def test_bodies_of_one_layout_feel_their_own_water():
+    """Two bodies with the same layout (segments, fins) but other sizes: each world's water
+    plugin holds its own geometry, its passive force at the same motion the twin's of that body."""
+    rng = np.random.default_rng(4)
+    worlds, keys = [], []
+    from aquaevo.creature.morphology import body_genome
+
+    codec = body_genome(SETTINGS.creature)
+    while len(worlds) < 2:
+        g = rng.normal(size=SETTINGS.genome_size)
+        episode, _ = SETTINGS.body_of(g)
+        key = codec.layout_key(episode.creature)
+        if worlds and key != keys[0]:
+            continue
+        worlds.append(build_world(episode, brain=False))
+        keys.append(key)
+    forces = []
+    for world in worlds:
+        model, data = world.model, mujoco.MjData(world.model)
+        data.qvel[:] = np.linspace(-0.5, 0.5, model.nv)
+        mujoco.mj_forward(model, data)
+        wrench = reference_wrenches(model, data, WaterConfig())
+        qfrc = np.zeros(model.nv)
+        for b in range(1, model.nbody):
+            mujoco.mj_applyFT(model, data, wrench[b, :3], wrench[b, 3:], data.xipos[b], b, qfrc)
+        np.testing.assert_allclose(data.qfrc_passive, qfrc, rtol=1e-9, atol=1e-9)
+        forces.append(data.qfrc_passive.copy())
+    assert worlds[0].model.nv == worlds[1].model.nv and not np.allclose(*forces)
+
+
+def test_a_body_that_cannot_be_built_scores_worst_and_is_counted(monkeypatch):
+    from aquaevo.creature.chain import ChainGenome
+
+    real = ChainGenome.decode
+
+    def fragile(self, genes):  # a body the decoder refuses when its first gene is large
+        if genes[0] > 1.0:
+            raise ValueError("creature.head: cannot be built (test)")
+        return real(self, genes)
+
+    monkeypatch.setattr(ChainGenome, "decode", fragile)
+    pop = genomes(4, seed=2)
+    pop[:, 0] = [0.0, 2.0, 0.0, 3.0]
+    ev = BodyEvaluator(SETTINGS, threads=2)
+    result = ev.evaluate(pop, reuse=False)
+    assert np.isinf(result.fitness[[1, 3]]).all() and np.isfinite(result.fitness[[0, 2]]).all()
+    assert result.diverged.tolist() == [False, True, False, True] and ev.refused == 2
+
+
+def aquaevo(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "aquaevo.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(tmp_path):
+    cfg = tmp_path / "coevo.toml"
+    cfg.write_text('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n'
+                   '[brain]\nhidden = 4\nbiases = true\n[task]\nsteps = 60\n'
+                   '[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n'
+                   '[run]\ngenerations = 3\n')
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    out = aquaevo("evolve", "--config", cfg, "--seed", "1", "--out", whole, "--quiet")
+    assert out.returncode == 0, out.stderr
+    assert "[morphology]\nevolve = true" in (whole / "config.toml").read_text()
+    short = tmp_path / "short.toml"
+    short.write_text(cfg.read_text().replace("generations = 3", "generations = 2"))
+    assert aquaevo("evolve", "--config", short, "--seed", "1", "--out", part,
+                   "--quiet").returncode == 0
+    text = (part / "config.toml").read_text().replace("generations = 2", "generations = 3")
+    (part / "config.toml").write_text(text)
+    assert aquaevo("evolve", "--resume", part, "--quiet").returncode == 0
+
+    def rows(run):  # elapsed_s aside
+        return [",".join(line.split(",")[:5] + line.split(",")[6:])
+                for line in (run / "history.csv").read_text().splitlines()]
+
+    assert rows(part) == rows(whole)
+    replay = aquaevo("replay", whole)
+    assert replay.returncode == 0 and "identical, bit for bit" in replay.stdout, replay.stderr
+    analysis = aquaevo("analyze", whole, "--json")
+    assert analysis.returncode == 0, analysis.stderr
+    doc = json.loads(analysis.stdout)
+    assert np.isfinite(doc["fitness"])
+    ray = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ray", "--backend", "ray",
+                  "--quiet")
+    assert ray.returncode != 0 and "does not evaluate bodies that evolve yet" in ray.stderr
