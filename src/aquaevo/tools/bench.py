@@ -35,6 +35,7 @@ KEYS = (
     "gymnasium_physics_limit_steps_per_s", "physical_water_steps_per_s",
     "bare_steps_per_s_timers_off", "closed_loop_steps_per_s_timers_off",
     "ratio_closed_loop_to_bare_timers_off",
+    "coevolution_generation_s", "fixed_body_generation_s",
 )
 
 
@@ -143,6 +144,36 @@ def gymnasium_vector_rates(threads: int, num_envs: int = 64, steps: int = 150,
     return out
 
 
+def coevolution_rates(threads: int, population: int = 20, repeats: int = 2,
+                      seed: int = 0) -> dict:
+    """Seconds of one generation of ``population`` new genomes whose bodies evolve (the chain's
+    body genes and a padded brain of 8 hidden units with biases, every body compiled anew: the
+    worst case, no clone or elite) against the same number of brains on one fixed body (the
+    template chain with the same padded brain, one ``mujoco.batch``), the paper's task and
+    water, best of ``repeats``."""
+    from aquaevo.brain.config import BrainConfig
+    from aquaevo.creature.chain import ChainDesign
+    from aquaevo.creature.morphology import MorphologySettings
+    from aquaevo.evaluate.bodies import BodyEvaluator
+
+    evolving = EpisodeSettings(creature=ChainDesign(), brain=BrainConfig(hidden=8, biases=True),
+                               morphology=MorphologySettings(True))
+    fixed = replace(evolving, creature=ChainDesign(padded_brain=True),
+                    morphology=MorphologySettings())
+    rng = np.random.default_rng(seed)
+    out = {"coevolution": np.inf, "fixed": np.inf}
+    evaluator = Evaluator(fixed, threads=threads)
+    for _ in range(repeats):
+        genomes = rng.normal(size=(population, evolving.genome_size)) * 0.5
+        start = time.perf_counter()
+        BodyEvaluator(evolving, threads=threads).evaluate(genomes, reuse=False)
+        out["coevolution"] = min(out["coevolution"], time.perf_counter() - start)
+        start = time.perf_counter()
+        evaluator.evaluate(np.ascontiguousarray(genomes[:, evolving.body_genes:]), reuse=False)
+        out["fixed"] = min(out["fixed"], time.perf_counter() - start)
+    return out
+
+
 def paper_episodes(generations: int = 500, population: int = 20, elite: int = 5) -> int:
     """Episodes a run evaluates when unchanged elites keep their fitness: the whole first
     population, then the population less the elite every later generation."""
@@ -191,6 +222,7 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         best = min(best, time.perf_counter() - start)
     episodes_per_s = population / best
     vec = gymnasium_vector_rates(threads)
+    coevo = coevolution_rates(threads)
     return {
         "bare_steps_per_s": rates["bare"],
         "water_steps_per_s": rates["water"],
@@ -214,6 +246,8 @@ def run_bench(settings: EpisodeSettings | None = None, *, threads: int | None = 
         # control steps/s of the bare engine on every thread: the most any env could give
         "gymnasium_physics_limit_steps_per_s": (
             None if vec["ours"] is None else rates["bare"] * threads / settings.physics.substeps),
+        "coevolution_generation_s": coevo["coevolution"],
+        "fixed_body_generation_s": coevo["fixed"],
         "timestep_s": settings.physics.timestep,
         "steps_per_episode": nstep,
     }
@@ -239,6 +273,10 @@ def format_bench(r: dict) -> str:
         f"  ratio water / built-in fluid           "
         f"{r['water_steps_per_s'] / r['builtin_fluid_steps_per_s']:>12.2f}",
         f"population batch on {r['threads']} threads: {r['episodes_per_s']:.1f} episodes/s",
+        f"a generation of 20 bodies that evolve (each compiled): "
+        f"{r['coevolution_generation_s']:.2f} s; 20 brains on one fixed body: "
+        f"{r['fixed_body_generation_s']:.2f} s "
+        f"({r['coevolution_generation_s'] / r['fixed_body_generation_s']:.2f} x)",
         f"paper's experiment ({paper_episodes()} episodes): about "
         f"{r['paper_experiment_seconds_estimate']:.0f} s (bare limit on {r['threads']} threads: "
         f"{r['bare_limit_seconds']:.0f} s)",
