@@ -6,6 +6,7 @@ resumes, replays and analyses its elite's own body."""
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -145,3 +146,85 @@ def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(
     ray = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ray", "--backend", "ray",
                   "--quiet")
     assert ray.returncode != 0 and "does not evaluate bodies that evolve yet" in ray.stderr
+
+
+MAP = ('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n[brain]\nhidden = 4\n'
+       'biases = true\n[task]\nsteps = 60\n[optimizer]\nkind = "map-elites"\n'
+       '[map_elites]\npopulation = 8\nemitters = 2\ncells = [5, 5]\n[run]\ngenerations = 4\n')
+
+
+def test_a_map_of_body_plans_keeps_its_archive_resumes_to_it_and_shows_any_cell(tmp_path):
+    from aquaevo.experiment.rundir import read_archive
+
+    cfg = tmp_path / "map.toml"
+    cfg.write_text(MAP)
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    assert aquaevo("evolve", "--config", cfg, "--out", whole, "--quiet").returncode == 0
+    rows = read_archive(whole)
+    assert len(rows) >= 3 and len({r["cell"] for r in rows}) == len(rows)
+    assert all(0 <= r["cell"][0] < 5 and 0 <= r["cell"][1] < 5 for r in rows)
+    assert all(2 <= r["fineness"] <= 20 and 0 <= r["bending_share"] <= 1 for r in rows)
+    history = np.loadtxt(whole / "history.csv", delimiter=",", skiprows=1)
+    assert min(r["fitness"] for r in rows) == history[:, 1].min()  # the map holds the best
+    # stopped after 2 generations and resumed: the same history and the same archive, to the byte
+    cfg2 = tmp_path / "map2.toml"
+    cfg2.write_text(MAP.replace("generations = 4", "generations = 2"))
+    assert aquaevo("evolve", "--config", cfg2, "--out", part, "--quiet").returncode == 0
+    (part / "config.toml").write_text((part / "config.toml").read_text().replace(
+        "generations = 2", "generations = 4"))
+    assert aquaevo("evolve", "--resume", part, "--quiet").returncode == 0
+    assert (part / "archive.csv").read_bytes() == (whole / "archive.csv").read_bytes()
+    with np.load(part / "archive_genomes.npz") as a, np.load(whole / "archive_genomes.npz") as b:
+        assert np.array_equal(a["genomes"], b["genomes"])
+    # any cell's elite replays to its recorded fitness, and is analysed in its own body
+    i, j = rows[-1]["cell"]
+    replay = aquaevo("replay", whole, "--cell", f"{i},{j}")
+    assert replay.returncode == 0 and "identical, bit for bit" in replay.stdout, replay.stderr
+    doc = json.loads(aquaevo("analyze", whole, "--cell", f"{i},{j}", "--json").stdout)
+    assert doc["cell"] == [i, j] and doc["body"]["kind"] == "chain"
+    assert doc["fitness"] == rows[-1]["fitness"]
+    assert set(doc["body"]["descriptors"]) == {"fineness", "bending_share"}
+    empty = next((a, b) for a in range(5) for b in range(5)
+                 if (a, b) not in {r["cell"] for r in rows})
+    bad = aquaevo("analyze", whole, "--cell", f"{empty[0]},{empty[1]}")
+    assert bad.returncode == 2 and "holds no elite; filled cells:" in bad.stderr
+    assert "expected I,J" in aquaevo("replay", whole, "--cell", "3").stderr
+    report = aquaevo("report", whole, "--cell", f"{i},{j}")
+    assert report.returncode == 0, report.stderr
+    assert (whole / "figures" / "archive.png").stat().st_size > 10_000
+    assert f"(cell {i},{j})" in (whole / "report.html").read_text()
+
+
+def test_map_elites_needs_bodies_that_evolve(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text('[optimizer]\nkind = "map-elites"\n')
+    out = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "x")
+    assert out.returncode == 2 and "map-elites maps body plans" in out.stderr
+
+
+def test_an_exported_body_is_an_mjcf_creature_of_the_same_body(tmp_path):
+    """The elite's body as a file: it passes the MJCF creature contract, and its world has the
+    chain's masses, joints and servos (to the file's 6 significant digits) and the same fitness
+    for one brain to 1e-4 over a short episode; `--creature body.xml` evolves it further."""
+    from aquaevo.creature import MjcfCreature
+    from aquaevo.creature.export import export_creature
+
+    episode, _ = SETTINGS.body_of(genomes(1, seed=7)[0])
+    chain = replace(episode.creature, padded_brain=False)
+    path = export_creature(chain, tmp_path / "body.xml", start=episode.task.start)
+    mine = build_world(replace(episode, creature=chain))
+    theirs = build_world(replace(episode, creature=MjcfCreature(path=str(path), keep_gains=True)))
+    a, b = mine.model, theirs.model
+    np.testing.assert_allclose(b.body_mass, a.body_mass, rtol=2e-5)
+    np.testing.assert_allclose(b.jnt_range, a.jnt_range, rtol=2e-5)
+    np.testing.assert_allclose(b.actuator_gainprm[:, 0], a.actuator_gainprm[:, 0], rtol=2e-5)
+    np.testing.assert_allclose(b.actuator_forcerange, a.actuator_forcerange, rtol=2e-5)
+    brain = np.random.default_rng(3).normal(size=mine.layout.size) * 0.5
+    assert mine.layout == theirs.layout
+    f_mine, f_theirs = evaluate_serial(brain, mine), evaluate_serial(brain, theirs)
+    assert f_theirs == pytest.approx(f_mine, rel=1e-4)
+    out = aquaevo("evolve", "--creature", path, "--generations", "1", "--out", tmp_path / "run",
+                  "--quiet", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    with pytest.raises(ValueError, match="--out must be a file ending in .xml"):
+        export_creature(chain, tmp_path / "body.txt", start=episode.task.start)

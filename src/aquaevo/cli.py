@@ -189,13 +189,25 @@ def _light(text: str) -> tuple[float, float, float]:
     return values
 
 
+def _cell(text: str) -> tuple[int, int]:
+    """An argparse type: a map-elites cell I,J (whole numbers >= 0)."""
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 2 or min(values) < 0:
+        raise argparse.ArgumentTypeError(f"expected I,J (two whole numbers >= 0: a cell of "
+                                         f"archive.csv), got {text!r}")
+    return values
+
+
 def _replay(args: argparse.Namespace) -> int:
     from dataclasses import replace
     from pathlib import Path
 
     from aquaevo.evaluate import record
     from aquaevo.experiment.errors import RunError
-    from aquaevo.experiment.rundir import load_elite, load_genome, saved_settings
+    from aquaevo.experiment.rundir import load_cell, load_elite, load_genome, saved_settings
     from aquaevo.task.world import build_world
     from aquaevo.tools.replay import replay_data, write_replay_html, write_video
 
@@ -205,8 +217,13 @@ def _replay(args: argparse.Namespace) -> int:
         if args.light is not None:
             settings = replace(settings, task=replace(settings.task, light=args.light))
         size = settings.genome_size
+        if args.genome and args.cell:
+            raise ValueError("--genome and --cell are exclusive: replay a file's genome or an "
+                             "archive cell's elite")
         if args.genome:
             genome, info = load_genome(Path(args.genome), size)
+        elif args.cell:
+            genome, info = load_cell(run_dir, args.cell, size)
         else:
             genome, info = load_elite(run_dir, size)
         settings, genome = settings.body_of(genome)  # (its body, if the body evolved)
@@ -216,6 +233,7 @@ def _replay(args: argparse.Namespace) -> int:
     world = build_world(settings)
     rec = record(genome, world=world, water_forces=True)
     title = (f"{run_dir.name}: " + (Path(args.genome).name if args.genome else
+             f"elite of cell {args.cell[0]},{args.cell[1]}" if args.cell else
              f"elite of generation {info.get('generation', '?')}"))
     if args.light is not None:
         title += f", light moved to {args.light}"
@@ -238,15 +256,18 @@ class _Refused(Exception):
     """A user error already reported on stderr."""
 
 
-def _run_elite(command: str, run_dir):
+def _run_elite(command: str, run_dir, cell=None):
     """(the run's settings, the elite's episode, its brain genome, its info) of a run directory
-    (the episode of the elite's own body where the body evolved), or _Refused."""
+    (the episode of the elite's own body where the body evolved; with ``cell``, that archive
+    cell's elite), or _Refused."""
     from aquaevo.experiment.errors import RunError
-    from aquaevo.experiment.rundir import load_elite, saved_settings
+    from aquaevo.experiment.rundir import load_cell, load_elite, saved_settings
 
     try:
         settings = saved_settings(run_dir)
-        genome, info = load_elite(run_dir, settings.episode.genome_size)
+        size = settings.episode.genome_size
+        genome, info = (load_cell(run_dir, cell, size) if cell is not None
+                        else load_elite(run_dir, size))
         episode, genome = settings.episode.body_of(genome)
     except (RunError, ValueError) as err:
         print(f"aquaevo {command}: error: {err}", file=sys.stderr)
@@ -263,7 +284,7 @@ def _report(args: argparse.Namespace) -> int:
     from aquaevo.tools.report import write_report
 
     run_dir = Path(args.dir)
-    run, episode, genome, info = _run_elite("report", run_dir)
+    run, episode, genome, info = _run_elite("report", run_dir, args.cell)
     world = build_world(episode)
     rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
     if not (run_dir / "replay.html").exists():
@@ -272,7 +293,8 @@ def _report(args: argparse.Namespace) -> int:
     from aquaevo.experiment.settings import optimizer_label
 
     path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed,
-                        optimizer=optimizer_label(run))
+                        optimizer=optimizer_label(run),
+                        map_elites=run.map_elites if run.optimizer.kind == "map-elites" else None)
     print(f"report: {path}")
     return 0
 
@@ -283,10 +305,19 @@ def _analyze(args: argparse.Namespace) -> int:
 
     from aquaevo.measure.analysis import analyze, format_analysis
 
-    run, settings, genome, _ = _run_elite("analyze", Path(args.dir))
+    run, settings, genome, info = _run_elite("analyze", Path(args.dir), args.cell)
     if args.light is not None:
         settings = replace(settings, task=replace(settings.task, light=args.light))
     result = analyze(genome, settings)
+    if run.episode.morphology.evolve:  # the elite's own body, decoded
+        from aquaevo.creature import creature_to_dict
+        from aquaevo.creature.morphology import descriptors
+
+        result["body"] = creature_to_dict(settings.creature)
+        result["body"]["descriptors"] = dict(zip(("fineness", "bending_share"),
+                                                 descriptors(settings.creature), strict=True))
+        if args.cell is not None:
+            result["cell"] = list(args.cell)
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))
     return 0
 
@@ -296,10 +327,25 @@ def _phototaxis(args: argparse.Namespace) -> int:
 
     from aquaevo.measure.phototaxis import format_phototaxis, phototaxis
 
-    run, settings, genome, _ = _run_elite("phototaxis", Path(args.dir))
+    run, settings, genome, _ = _run_elite("phototaxis", Path(args.dir), args.cell)
     doc = phototaxis(genome, settings, run_seed=run.run.seed, n_lights=args.n_lights,
                      seed=args.seed)
     print(json.dumps(doc, indent=2) if args.json else format_phototaxis(doc, settings.task.start))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from aquaevo.creature.export import export_creature
+
+    run, episode, _, _ = _run_elite("export", Path(args.dir), args.cell)
+    try:
+        path = export_creature(episode.creature, Path(args.out), start=episode.task.start)
+    except ValueError as err:
+        print(f"aquaevo export: error: {err}", file=sys.stderr)
+        return 2
+    print(f"body: {path} (aquaevo evolve --creature {path})")
     return 0
 
 
@@ -405,11 +451,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--genome", metavar="FILE", help="replay this genome (.npz or .npy) instead")
     p.add_argument("--light", type=_light, metavar="X,Y,Z", help="move the light (m)")
     p.add_argument("--video", action="store_true", help="also write DIR/elite.mp4")
+    p.add_argument("--cell", type=_cell, metavar="I,J",
+                   help="a map-elites run: replay that cell's elite (archive.csv)")
     p.set_defaults(func=_replay)
 
     p = sub.add_parser("report", help="figures (fitness, actuators, snapshots, trajectory) and "
                        "DIR/report.html")
     p.add_argument("dir", metavar="DIR", help="a run directory (finished or in progress)")
+    p.add_argument("--cell", type=_cell, metavar="I,J",
+                   help="a map-elites run: report on that cell's elite (archive.csv)")
     p.set_defaults(func=_report)
 
     p = sub.add_parser("analyze", help="measure the elite's swimming: distances, speed, "
@@ -418,6 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--light", type=_light, metavar="X,Y,Z",
                    help="measure with the light moved there (m; default: the run's task.light)")
+    p.add_argument("--cell", type=_cell, metavar="I,J",
+                   help="a map-elites run: measure that cell's elite (archive.csv)")
     p.set_defaults(func=_analyze)
 
     p = sub.add_parser("phototaxis", help="test the elite on lights it never saw (drawn at 2-4 m "
@@ -429,7 +481,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="their random seed (default: 2^32 + the run's seed, which no training "
                         "uses)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--cell", type=_cell, metavar="I,J",
+                   help="a map-elites run: test that cell's elite (archive.csv)")
     p.set_defaults(func=_phototaxis)
+
+    p = sub.add_parser("export", help="write the elite's body as an MJCF creature file (what "
+                       "--creature FILE.xml accepts)")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--cell", type=_cell, metavar="I,J",
+                   help="a map-elites run: that cell's elite's body")
+    p.add_argument("--out", required=True, metavar="FILE.xml", help="the MJCF file to write")
+    p.set_defaults(func=_export)
     return parser
 
 

@@ -9,6 +9,7 @@ default): the creature as the ``[creature]`` table gives it, as for any creature
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from aquaevo.creature.chain import ChainDesign, ChainGenome
@@ -29,3 +30,13 @@ def body_genome(creature) -> ChainGenome:
         raise ValueError(f"morphology.evolve = true needs [creature] kind = \"chain\" (its keys "
                          f"are the body genes' bounds), got kind {creature.kind!r}")
     return ChainGenome(creature, creature.volume or creature.body_volume)
+
+
+def descriptors(body: ChainDesign) -> tuple[float, float]:
+    """A body plan's two descriptors (map-elites' archive): its fineness ratio, the length over
+    the largest cross-section's equivalent diameter 2 sqrt(h w / pi) (a streamlined body's drag
+    per volume is least near 4.5: Hoerner 1965), and the share of its length that bends (behind
+    the head: the rest is one rigid body)."""
+    boxes = [body.head, *body.segments]
+    diameter = max(2 * math.sqrt(h * w / math.pi) for _, h, w in boxes)
+    return body.length / diameter, 1.0 - body.head[0] / body.length

@@ -35,12 +35,14 @@ from aquaevo.experiment.rundir import (
     prepare_new,
     saved_settings,
     settings_difference,
+    write_archive,
     write_elite,
     write_history,
 )
 from aquaevo.experiment.settings import Settings, optimizer_label
 from aquaevo.measure.convergence import convergence_warning, timestep_convergence
 from aquaevo.optim.factory import make_optimizer
+from aquaevo.optim.mapelites import DESCRIPTORS
 from aquaevo.task.lights import TrainingLights
 from aquaevo.task.world import build_world
 
@@ -71,8 +73,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     layout = settings.episode.layout  # (the brain's genes end the genome: its phases last)
     opt = make_optimizer(settings.optimizer.kind, getattr(settings, settings.optimizer.section),
                          size=settings.episode.genome_size, phases=layout.n_act,
-                         seed=settings.run.seed,
-                         generations=settings.run.generations)
+                         seed=settings.run.seed, generations=settings.run.generations,
+                         describe=body_descriptors(settings.episode))
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
     try:
@@ -160,6 +162,8 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
                 hist.flush()
                 if opt.best_fitness < before:
                     write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
+                if hasattr(opt, "elites"):  # map-elites: the archive after every generation
+                    write_archive(run_dir, opt.elites(), DESCRIPTORS)
                 history = np.vstack([history, row])
                 elapsed = row[5]
                 if (g + 1) % checkpoint_every(state_bytes) == 0 or g + 1 == generations:
@@ -204,6 +208,26 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             "best_generation": opt.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
             "convergence": convergence, "warning": warning}
+
+
+def body_descriptors(episode):
+    """``describe(genomes) -> (P, 2)`` of map-elites for an episode whose body evolves (None
+    otherwise): each genome's body's descriptors; a body that cannot be built gets the ranges'
+    low corner (its fitness is +inf: it holds no cell of archive.csv)."""
+    if not episode.morphology.evolve:
+        return None
+    from aquaevo.creature.morphology import descriptors
+
+    def describe(genomes: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(genomes), 2))
+        for i, g in enumerate(genomes):
+            try:
+                out[i] = descriptors(episode.body_of(g)[0].creature)
+            except ValueError:
+                out[i] = -np.inf
+        return np.where(np.isfinite(out), out, 0.0)
+
+    return describe
 
 
 def creature_warnings(settings: Settings) -> list[str]:

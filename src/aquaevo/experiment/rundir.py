@@ -97,6 +97,62 @@ def write_elite(run_dir: Path, genome: np.ndarray, fitness: float, generation: i
         f, genome=genome, fitness=np.float64(fitness), generation=np.int64(generation)))
 
 
+ARCHIVE = "archive.csv"  # map-elites: one row per filled cell
+ARCHIVE_GENOMES = "archive_genomes.npz"  # its elites' genomes (genome_id: the row)
+
+
+def write_archive(run_dir: Path, elites: dict, descriptors: tuple[str, ...]) -> None:
+    """archive.csv (columns ``cell`` "I,J", the descriptors, ``fitness``, ``genome_id``) and
+    the genomes beside it, both replaced atomically."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    out = csv.writer(buf, lineterminator="\n")
+    out.writerow(["cell", *descriptors, "fitness", "genome_id"])
+    for k, (cell, measures, fitness) in enumerate(zip(elites["cell"], elites["measures"],
+                                                      elites["fitness"], strict=True)):
+        out.writerow([f"{cell[0]},{cell[1]}", *map(repr, map(float, measures)),
+                      repr(float(fitness)), k])
+    _atomic_write(run_dir / ARCHIVE_GENOMES, lambda f: np.savez(f, genomes=elites["genomes"]))
+    text = buf.getvalue()
+    _atomic_write(run_dir / ARCHIVE, lambda f: f.write(text.encode()))
+
+
+def read_archive(run_dir: Path) -> list[dict]:
+    """The rows of archive.csv: ``cell`` (I, J), the descriptors, ``fitness``, ``genome_id``."""
+    import csv
+
+    path = run_dir / ARCHIVE
+    if not path.exists():
+        raise RunError(f"{run_dir} has no {ARCHIVE} (only a map-elites run keeps an archive)")
+    rows = []
+    with path.open() as f:
+        for row in csv.DictReader(f):
+            i, j = (int(v) for v in row.pop("cell").split(","))
+            rows.append({"cell": (i, j), **{k: float(v) for k, v in row.items()
+                                             if k != "genome_id"},
+                         "genome_id": int(row["genome_id"])})
+    return rows
+
+
+def load_cell(run_dir: Path, cell: tuple[int, int], size: int) -> tuple[np.ndarray, dict]:
+    """The genome of one cell's elite (``--cell I,J``) and its row of archive.csv."""
+    rows = {r["cell"]: r for r in read_archive(run_dir)}
+    if tuple(cell) not in rows:
+        filled = ", ".join(f"{i},{j}" for i, j in sorted(rows)[:12])
+        raise RunError(f"cell {cell[0]},{cell[1]} of {run_dir / ARCHIVE} holds no elite; filled "
+                       f"cells: {filled}{' ...' if len(rows) > 12 else ''}")
+    row = rows[tuple(cell)]
+    with np.load(run_dir / ARCHIVE_GENOMES) as f:
+        genomes = f["genomes"]
+    genome = np.asarray(genomes[row["genome_id"]], dtype=np.float64)
+    if genome.shape != (size,):
+        raise RunError(f"{run_dir / ARCHIVE_GENOMES} holds genomes of {genome.shape} genes, the "
+                       f"run's need {size}")
+    return genome, {"fitness": row["fitness"], "cell": row["cell"]}
+
+
 def write_history(run_dir: Path, rows: np.ndarray) -> None:
     with open(run_dir / HISTORY, "w") as f:
         f.write(HEADER + "\n")

@@ -23,6 +23,7 @@ from aquaevo.optim.base import OptimizerSettings
 from aquaevo.optim.cmaes import CMAESSettings, check_size
 from aquaevo.optim.factory import optimizer_label as label
 from aquaevo.optim.ga import GASettings
+from aquaevo.optim.mapelites import MapElitesSettings
 from aquaevo.optim.ng import NevergradSettings
 from aquaevo.physics import PhysicsSettings
 from aquaevo.task.world import EpisodeSettings, TaskSettings
@@ -57,11 +58,15 @@ class Settings:
     ga: GASettings = field(default_factory=GASettings)
     cmaes: CMAESSettings = field(default_factory=CMAESSettings)
     nevergrad: NevergradSettings = field(default_factory=NevergradSettings)
+    map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
     run: RunOptions = field(default_factory=RunOptions)
 
     def __post_init__(self) -> None:
         episode = self.episode  # checks what involves several sections, e.g. lights
         check_size(self.optimizer.kind, episode.genome_size)
+        if self.optimizer.kind == "map-elites" and not episode.morphology.evolve:
+            raise ValueError("optimizer.kind = map-elites maps body plans: it needs [morphology] "
+                             "evolve = true (and [creature] kind = \"chain\")")
         if self.optimizer.kind == "nevergrad":
             self.nevergrad.check()
 

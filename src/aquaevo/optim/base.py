@@ -24,13 +24,16 @@ import numpy as np
 
 Sampler = Callable[[np.random.Generator, int, int], np.ndarray]  # (rng, count, n) -> (count, n)
 
-KINDS = ("ga", "cmaes", "sep-cmaes", "nevergrad")
-SECTION = {"ga": "ga", "cmaes": "cmaes", "sep-cmaes": "cmaes", "nevergrad": "nevergrad"}
+KINDS = ("ga", "cmaes", "sep-cmaes", "nevergrad", "map-elites")
+SECTION = {"ga": "ga", "cmaes": "cmaes", "sep-cmaes": "cmaes", "nevergrad": "nevergrad",
+           "map-elites": "map_elites"}
 
 
 @dataclass(frozen=True)
 class OptimizerSettings:
-    kind: str = "ga"  # ga (the paper's), cmaes, sep-cmaes (pycma) or nevergrad
+    # ga (the paper's), cmaes, sep-cmaes (pycma), nevergrad, or map-elites (pyribs: a map of
+    # body plans, for bodies that evolve)
+    kind: str = "ga"
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:

@@ -8,6 +8,7 @@ import numpy as np
 from aquaevo.optim.base import Sampler
 from aquaevo.optim.cmaes import CMAES, CMAESSettings
 from aquaevo.optim.ga import GA, GASettings
+from aquaevo.optim.mapelites import MapElites, MapElitesSettings
 from aquaevo.optim.ng import Nevergrad, NevergradSettings
 
 
@@ -29,11 +30,13 @@ def initial_genome(size: int, phases: int, rng: np.random.Generator,
     return initial_sampler(phases, sigma)(rng, 1, size)[0]
 
 
-def make_optimizer(kind: str, options: GASettings | CMAESSettings | NevergradSettings, *,
-                   size: int, phases: int, seed: int, generations: int):
-    """The optimizer ``kind`` (``ga``, ``cmaes``, ``sep-cmaes``, ``nevergrad``) over genomes of
-    ``size`` genes whose last ``phases`` are phases, with its settings section ``options``, seeded
-    by ``seed``; ``generations``: the run's (nevergrad's budget is generations x population)."""
+def make_optimizer(kind: str,
+                   options: GASettings | CMAESSettings | NevergradSettings | MapElitesSettings,
+                   *, size: int, phases: int, seed: int, generations: int, describe=None):
+    """The optimizer ``kind`` (``ga``, ``cmaes``, ``sep-cmaes``, ``nevergrad``, ``map-elites``)
+    over genomes of ``size`` genes whose last ``phases`` are phases, with its settings section
+    ``options``, seeded by ``seed``; ``generations``: the run's (nevergrad's budget is generations
+    x population); ``describe(genomes) -> (P, 2)``: map-elites' descriptors."""
     if kind == "ga":
         return GA(size, options, seed=seed, sampler=initial_sampler(phases, options.init_sigma))
     if kind in ("cmaes", "sep-cmaes"):
@@ -41,7 +44,13 @@ def make_optimizer(kind: str, options: GASettings | CMAESSettings | NevergradSet
                      sampler=initial_sampler(phases, options.init_sigma))
     if kind == "nevergrad":
         return Nevergrad(size, options, seed=seed, budget=generations * options.population)
-    raise ValueError(f"optimizer.kind must be one of ga, cmaes, sep-cmaes, nevergrad, got {kind!r}")
+    if kind == "map-elites":
+        if describe is None:
+            raise ValueError("optimizer.kind = map-elites needs the genomes' descriptors")
+        return MapElites(size, options, seed=seed, describe=describe,
+                         sampler=initial_sampler(phases, GASettings().init_sigma))
+    raise ValueError(f"optimizer.kind must be one of ga, cmaes, sep-cmaes, nevergrad, map-elites, "
+                     f"got {kind!r}")
 
 
 def optimizer_label(kind: str, nevergrad_optimizer: str | None = None) -> str:

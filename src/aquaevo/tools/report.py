@@ -20,7 +20,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from aquaevo.evaluate import Recording  # noqa: E402
-from aquaevo.experiment.rundir import CONFIG, HISTORY, read_history  # noqa: E402
+from aquaevo.experiment.rundir import (  # noqa: E402
+    ARCHIVE,
+    CONFIG,
+    HISTORY,
+    read_archive,
+    read_history,
+)
 from aquaevo.measure.convergence import timestep_convergence  # noqa: E402
 from aquaevo.task.world import World  # noqa: E402
 
@@ -125,6 +131,28 @@ def plot_held_out_lights(doc: dict, start, path: Path) -> plt.Figure:
     return fig
 
 
+def plot_archive(rows: list[dict], map_elites, path: Path) -> plt.Figure:
+    """A map-elites run's archive (archive.csv) as a heat map: each filled cell's elite's
+    fitness over the two descriptors' grid (empty cells blank)."""
+    ni, nj = map_elites.cells
+    grid = np.full((nj, ni), np.nan)
+    for r in rows:
+        i, j = r["cell"]
+        grid[j, i] = r["fitness"]
+    (x0, x1), (y0, y1) = map_elites.fineness_range, map_elites.bending_range
+    fig, ax = plt.subplots(figsize=(6.0, 4.6), dpi=110)
+    im = ax.imshow(grid, origin="lower", extent=(x0, x1, y0, y1), aspect="auto",
+                   cmap="viridis_r", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="fitness, eq. (4) (lower is better)")
+    ax.set_xlabel("fineness ratio: length / largest section's equivalent diameter")
+    ax.set_ylabel("share of the length that bends")
+    ax.set_title(f"archive: {len(rows)} of {ni * nj} cells filled "
+                 f"(aquaevo replay DIR --cell I,J)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    return fig
+
+
 def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
     """Fig. 7: the episode from the fixed ``overview`` camera every 150 steps; returns the steps."""
     from aquaevo.tools.replay.video import render_frames
@@ -147,9 +175,11 @@ def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
 
 
 def write_report(run_dir: Path, world: World, recording: Recording, genome: np.ndarray,
-                 elite_info: dict, *, run_seed: int, optimizer: str = "ga") -> Path:
+                 elite_info: dict, *, run_seed: int, optimizer: str = "ga",
+                 map_elites=None) -> Path:
     """``report.html`` and its figures; ``run_seed`` (the run's seed) picks the held-out
-    lights; ``optimizer`` names the run's (e.g. ``sep-cmaes``)."""
+    lights; ``optimizer`` names the run's (e.g. ``sep-cmaes``); ``map_elites`` (its settings,
+    for a map-elites run): the archive's heat map too."""
     figures = run_dir / "figures"
     figures.mkdir(exist_ok=True)
     history = read_history(run_dir)
@@ -159,6 +189,10 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
                                 figures / "trajectory.png")):
         plt.close(fig)
     plot_snapshots(world, genome, figures / "snapshots.png")
+    archive = None
+    if map_elites is not None and (run_dir / ARCHIVE).exists():
+        archive = read_archive(run_dir)
+        plt.close(plot_archive(archive, map_elites, figures / "archive.png"))
     from aquaevo.measure.phototaxis import phototaxis
 
     held_out = phototaxis(genome, world.settings, run_seed=run_seed)
@@ -180,7 +214,9 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
             f" ({int(history[-1, 6])} evaluations: episodes simulated)"
             if len(history) and np.isfinite(history[-1, 6]) else "")),
         ("elapsed", f"{elapsed:.1f} s"),
-        ("elite fitness", f"{elite_info['fitness']:.2f} (generation {elite_info['generation']})"),
+        ("elite fitness", f"{elite_info['fitness']:.2f} " + (
+            f"(cell {elite_info['cell'][0]},{elite_info['cell'][1]})" if "cell" in elite_info
+            else f"(generation {elite_info.get('generation')})")),
         ("replayed fitness", f"{recording.fitness:.2f}"),
         ("closest approach to the light", f"{dist.min():.3f} m"),
         ("final distance to the light", f"{dist[-1]:.3f} m"),
@@ -209,7 +245,9 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
             ("snapshots", "the elite every 150 steps, fixed camera (fig. 7)"),
             ("trajectory", "the head's path, top and side views"),
             ("phototaxis", "lights never trained on, around the start (aquaevo phototaxis): "
-             "reached and missed")))
+             "reached and missed"),
+            *([("archive", "the map of body plans: each cell's elite's fitness")]
+              if archive is not None else [])))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>aquaevo report: {html.escape(run_dir.name)}</title>

@@ -1,0 +1,145 @@
+"""``[optimizer] kind = "map-elites"``: a map of body plans (quality diversity) on pyribs.
+
+CMA-ME (Fontaine et al. 2020): a grid archive over two descriptors of each genome's body, filled
+by ``emitters`` evolution-strategy emitters, each a separable CMA-ES (``es = "sep_cma_es"``,
+or ``"lm_ma_es"``: a limited-memory one; full CMA-ES is refused above its size limit, as for
+``kind = "cmaes"``) ranked by improvement of the archive (``ranker = "2imp"``). pyribs maximises:
+it is told -fitness; a diverged genome is told -1e30 (it may hold an empty cell, never one with a
+real elite, and is left out of ``archive.csv``).
+
+The descriptors come from the run (a function of the genomes: the body's fineness ratio and the
+share of its length that bends, ``aquaevo.creature.morphology.descriptors``), so the optimizer
+knows nothing of MuJoCo. State: the pyribs scheduler (archive and emitters, their generators
+inside) pickled as one byte array, so that a run resumes to the same archive.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from aquaevo.optim.base import DIVERGED, BestTracker, Sampler, check_fitness
+
+ES = ("sep_cma_es", "lm_ma_es")
+
+
+@dataclass(frozen=True)
+class MapElitesSettings:
+    population: int = 20  # genomes a generation, split evenly among the emitters
+    emitters: int = 2
+    sigma0: float = 0.3  # each emitter's initial step size
+    es: str = "sep_cma_es"  # the emitters' evolution strategy: sep_cma_es or lm_ma_es
+    ranker: str = "2imp"  # CMA-ME's: improvement of the archive, new cells first
+    cells: tuple[int, int] = (10, 10)  # the grid, along the first and the second descriptor
+    # the descriptors' ranges (a body outside is put in the nearest edge cell)
+    fineness_range: tuple[float, float] = (2.0, 20.0)
+    bending_range: tuple[float, float] = (0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        for name in ("population", "emitters"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"map_elites.{name} must be an integer >= 1, got {v!r}")
+        if self.population % self.emitters:
+            raise ValueError(f"map_elites.population ({self.population}) must be a multiple of "
+                             f"map_elites.emitters ({self.emitters})")
+        if isinstance(self.sigma0, bool) or not isinstance(self.sigma0, int | float) or \
+                not math.isfinite(self.sigma0) or self.sigma0 <= 0:
+            raise ValueError(f"map_elites.sigma0 must be a number > 0, got {self.sigma0!r}")
+        if self.es not in ES:
+            raise ValueError(f"map_elites.es must be one of {', '.join(ES)}, got {self.es!r}")
+        if self.ranker not in ("2imp", "imp", "obj", "2obj", "rd", "2rd"):
+            raise ValueError(f"map_elites.ranker must be a pyribs ranker (2imp, imp, obj, 2obj, "
+                             f"rd, 2rd), got {self.ranker!r}")
+        cells = tuple(self.cells)
+        if len(cells) != 2 or not all(isinstance(c, int) and not isinstance(c, bool) and c >= 1
+                                      for c in cells):
+            raise ValueError(f"map_elites.cells must be two integers >= 1, got {self.cells!r}")
+        object.__setattr__(self, "cells", cells)
+        for name in ("fineness_range", "bending_range"):
+            v = tuple(getattr(self, name))
+            if len(v) != 2 or not all(isinstance(x, int | float) and math.isfinite(x)
+                                      for x in v) or not v[0] < v[1]:
+                raise ValueError(f"map_elites.{name} must be two numbers lo < hi, got "
+                                 f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, (float(v[0]), float(v[1])))
+
+
+DESCRIPTORS = ("fineness", "bending_share")  # archive.csv's columns, in order
+
+
+class MapElites(BestTracker):
+    """CMA-ME over genomes of ``n`` genes; ``describe(genomes) -> (P, 2)`` their descriptors."""
+
+    def __init__(self, n: int, settings: MapElitesSettings, *, seed: int, sampler: Sampler,
+                 describe: Callable[[np.ndarray], np.ndarray]) -> None:
+        from ribs.archives import GridArchive
+        from ribs.emitters import EvolutionStrategyEmitter
+        from ribs.schedulers import Scheduler
+
+        self.n, self.settings, self.describe = n, settings, describe
+        seeds = np.random.SeedSequence([seed, 0x9E1]).generate_state(settings.emitters + 2)
+        rng = np.random.default_rng(int(seeds[0]))
+        x0 = sampler(rng, 1, n)[0]  # the emitters start at one draw of the initial distribution
+        archive = GridArchive(solution_dim=n, dims=list(settings.cells),
+                              ranges=[settings.fineness_range, settings.bending_range],
+                              seed=int(seeds[1]))
+        batch = settings.population // settings.emitters
+        emitters = [EvolutionStrategyEmitter(archive, x0=x0, sigma0=settings.sigma0,
+                                             ranker=settings.ranker, es=settings.es,
+                                             batch_size=batch, seed=int(s))
+                    for s in seeds[2:]]
+        self.scheduler = Scheduler(archive, emitters)
+        self._asked: np.ndarray | None = None
+        self._measures: np.ndarray | None = None
+
+    @property
+    def archive(self):
+        return self.scheduler.archive
+
+    def ask(self) -> np.ndarray:
+        if self._asked is not None:
+            raise RuntimeError("ask() twice without tell()")
+        x = np.ascontiguousarray(self.scheduler.ask(), dtype=np.float64)
+        self._asked, self._measures = x, np.asarray(self.describe(x), dtype=np.float64)
+        return x.copy()
+
+    def tell(self, fitness) -> None:
+        if self._asked is None:
+            raise RuntimeError("tell() without ask()")
+        fitness = check_fitness(fitness, len(self._asked))
+        objective = np.where(np.isfinite(fitness), -fitness, -DIVERGED)
+        self.scheduler.tell(objective, self._measures)
+        self._track(self._asked, fitness)
+        self._asked = self._measures = None
+        self.generation += 1
+
+    def elites(self) -> dict[str, np.ndarray]:
+        """The archive's cells holding a real elite (not a diverged genome): their grid indices
+        (K, 2), descriptors (K, 2), fitness (K,) and genomes (K, n), in cell order."""
+        data = self.archive.data(["index", "solution", "objective", "measures"])
+        keep = data["objective"] > -DIVERGED
+        order = np.argsort(data["index"][keep], kind="stable")
+        index = data["index"][keep][order]
+        grid = np.asarray(self.archive.int_to_grid_index(index) if len(index)
+                          else np.zeros((0, 2)), dtype=int).reshape(-1, 2)
+        return {"cell": grid, "measures": data["measures"][keep][order],
+                "fitness": -data["objective"][keep][order],
+                "genomes": data["solution"][keep][order].astype(np.float64)}
+
+    def state_dict(self) -> dict:
+        if self._asked is not None:
+            raise RuntimeError("state_dict() between ask() and tell()")
+        blob = pickle.dumps(self.scheduler, protocol=5)
+        return {**self._best_state(), "n": self.n, "pickle": np.frombuffer(blob, np.uint8)}
+
+    def load_state_dict(self, state: dict) -> None:
+        if int(state["n"]) != self.n:
+            raise ValueError("the saved MAP-Elites state was made for another genome size")
+        self.scheduler = pickle.loads(np.asarray(state["pickle"], np.uint8).tobytes())
+        self._load_best(state)
+        self._asked = self._measures = None
