@@ -228,3 +228,21 @@ def test_an_exported_body_is_an_mjcf_creature_of_the_same_body(tmp_path):
     assert out.returncode == 0, out.stderr
     with pytest.raises(ValueError, match="--out must be a file ending in .xml"):
         export_creature(chain, tmp_path / "body.txt", start=episode.task.start)
+
+
+def test_the_coevolution_recipe_is_the_physical_water_and_the_papers_task():
+    from pathlib import Path
+
+    from aquaevo.creature import FishDesign
+    from aquaevo.experiment.settings import Settings, load_settings
+
+    root = Path(__file__).resolve().parents[1]
+    recipe = load_settings(root / "examples" / "coevolution.toml")
+    water = load_settings(root / "examples" / "water.toml")
+    assert recipe.morphology.evolve and recipe.optimizer.kind == "map-elites"
+    assert recipe.water == water.water and recipe.task == Settings().task  # one light, 900 steps
+    fish = build_world(EpisodeSettings(creature=FishDesign()), brain=False).model
+    assert recipe.creature.body_volume == pytest.approx(fish.body_mass.sum() / 998.203, rel=1e-6)
+    short = replace(recipe.episode, task=replace(recipe.task, steps=30))
+    f = BodyEvaluator(short, threads=2).evaluate(genomes(4, seed=5, settings=short)).fitness
+    assert np.all(np.isfinite(f))
