@@ -143,9 +143,11 @@ def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(
     assert analysis.returncode == 0, analysis.stderr
     doc = json.loads(analysis.stdout)
     assert np.isfinite(doc["fitness"])
-    ray = aquaevo("evolve", "--config", cfg, "--out", tmp_path / "ray", "--backend", "ray",
-                  "--quiet")
-    assert ray.returncode != 0 and "does not evaluate bodies that evolve yet" in ray.stderr
+    # on Ray actors (each with its own worlds): the same history
+    ray = aquaevo("evolve", "--config", cfg, "--seed", "1", "--out", tmp_path / "ray",
+                  "--backend", "ray", "--quiet")
+    assert ray.returncode == 0, ray.stderr
+    assert rows(tmp_path / "ray") == rows(whole)
 
 
 MAP = ('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n[brain]\nhidden = 4\n'

@@ -7,7 +7,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from aquaevo.evaluate.local import Evaluator
-from aquaevo.evaluate.ray import RayError
 from aquaevo.task.world import EpisodeSettings
 
 
@@ -32,16 +31,12 @@ def make_evaluator(episode: EpisodeSettings, threads: int | None, backend: Backe
     """The Evaluator of ``episode`` on ``backend`` (None: local), and a function that releases
     the backend. Raises ``aquaevo.evaluate.ray.RayError`` (``RayLost`` for a lost cluster) when
     Ray cannot serve."""
-    if episode.morphology.evolve:
-        if backend is not None and backend.kind != "local":
-            raise RayError("the Ray backend does not evaluate bodies that evolve yet "
-                           "([morphology] evolve = true): run it with --backend local")
-        from aquaevo.evaluate.bodies import BodyEvaluator
+    from aquaevo.evaluate.bodies import BodyEvaluator
 
-        return BodyEvaluator(episode, threads=threads), lambda: None
+    kind = BodyEvaluator if episode.morphology.evolve else Evaluator
     if backend is None or backend.kind == "local":
-        return Evaluator(episode, threads=threads), lambda: None
+        return kind(episode, threads=threads), lambda: None
     from aquaevo.evaluate.ray import RayPool
 
     pool = RayPool(episode, address=backend.address, actors=backend.actors, threads=threads or 1)
-    return Evaluator(episode, threads=pool.threads, pool=pool), pool.close
+    return kind(episode, threads=pool.threads, pool=pool), pool.close

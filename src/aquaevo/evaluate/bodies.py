@@ -24,12 +24,12 @@ from aquaevo.task.world import EpisodeSettings, World, build_world
 
 
 class BodyEvaluator(Reusing):
-    """Evaluates populations of genomes whose bodies evolve, on ``threads`` threads."""
-
-    pool = None  # (no Ray backend yet)
+    """Evaluates populations of genomes whose bodies evolve, on ``threads`` threads (or on a
+    ``pool`` of Ray actors, each with a BodyEvaluator of its own: the same bits)."""
 
     def __init__(self, settings: EpisodeSettings, *, threads: int | None = None,
-                 cache_bodies: int = 256) -> None:
+                 cache_bodies: int = 256, pool=None) -> None:
+        self.pool = pool
         if not settings.morphology.evolve:
             raise ValueError("BodyEvaluator evaluates episodes whose body evolves "
                              "([morphology] evolve = true); use Evaluator")
@@ -71,7 +71,11 @@ class BodyEvaluator(Reusing):
             self._worlds.popitem(last=False)
         return world
 
-    def _simulate(self, genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _simulate(self, genomes: np.ndarray, lights=None) -> tuple[np.ndarray, np.ndarray]:
+        if lights is not None:
+            raise ValueError("bodies that evolve are evaluated on the task's one light")
+        if self.pool is not None:
+            return self.pool.simulate(genomes, None)
         worlds = [self.world_of(g) for g in genomes]
         n = self.body_genes
 

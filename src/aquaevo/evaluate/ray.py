@@ -284,12 +284,25 @@ def remote_error(ray, err) -> RayError:
 
 
 def canary(episode) -> np.ndarray:
-    """A fixed genome for the build check (weights N(0, 0.5^2), phases U[0, 2 pi))."""
+    """A fixed genome for the build check (weights N(0, 0.5^2), phases U[0, 2 pi); a body that
+    evolves: its genes 0, the body in the middle of every bound)."""
     layout = episode.layout
     rng = np.random.default_rng(0xCA9A)
     g = rng.normal(0.0, 0.5, layout.size)
     g[layout.size - layout.n_act:] = rng.uniform(0.0, 2 * np.pi, layout.n_act)
-    return g[None]
+    return np.concatenate([np.zeros(episode.body_genes), g])[None]
+
+
+def local_evaluator(episode, threads: int):
+    """This process's evaluator of ``episode``: a batch (Evaluator), or per-body worlds
+    (BodyEvaluator) for a body that evolves."""
+    if episode.morphology.evolve:
+        from aquaevo.evaluate.bodies import BodyEvaluator
+
+        return BodyEvaluator(episode, threads=threads)
+    from aquaevo.evaluate.local import Evaluator
+
+    return Evaluator(episode, threads=threads)
 
 
 class _Worker:
@@ -308,11 +321,10 @@ class _Worker:
     def simulate(self, genomes: np.ndarray, lights: np.ndarray | None):
         if self.evaluator is None:
             from aquaevo._native import load_plugins
-            from aquaevo.evaluate.local import Evaluator
 
             load_plugins()  # in this worker process (idempotent)
 
-            self.evaluator = Evaluator(self.episode, threads=self.threads)
+            self.evaluator = local_evaluator(self.episode, self.threads)
         return self.evaluator._simulate(genomes, lights)
 
 
@@ -364,10 +376,8 @@ class RayPool:
                 raise RayError(f"a Ray actor runs another build of aquaevo ({fp}) than this "
                                f"process ({mine}); install the same aquaevo and mujoco on "
                                f"every node")
-        from aquaevo.evaluate.local import Evaluator
-
         genome = canary(episode)
-        here = Evaluator(episode, threads=1)._simulate(genome)[0]
+        here = local_evaluator(episode, 1)._simulate(genome)[0]
         for fitness, _ in self._get([a.simulate.remote(genome, None) for a in self.actors]):
             if fitness.tobytes() != here.tobytes():
                 raise RayError(f"a Ray actor computes other bits than this process for the "
