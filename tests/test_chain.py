@@ -148,3 +148,39 @@ def test_the_body_genome_has_one_length_and_decodes_within_its_bounds():
 def test_bad_gene_bounds_are_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ChainDesign(**kwargs)
+
+
+def test_a_body_whose_parts_overlap_at_rest_is_refused():
+    """parts_at_rest is the compiled body (every geom's place and size at rest, in the head's
+    frame); two parts on different bodies that overlap are refused, parts that only touch (every
+    joint's faces, the fins' roots) are not."""
+    chain = ChainDesign(pectoral_fin=(0.08, 0.15))
+    model = model_of(chain)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    head = model.body("seg0").id
+    geoms = {model.geom(g).name: g for g in range(model.ngeom) if model.geom_bodyid[g]}
+    names = {"head": "box0_dorsal", "eye_left": "eye_left_ball", "segments[0]": "box1",
+             "caudal_fin": "caudal_fin", "pectoral_fin (left)": "fin_left"}
+    for name, body, centre, half in chain.parts_at_rest():
+        if name not in names:
+            continue
+        g = geoms[names[name]]
+        local = data.xmat[head].reshape(3, 3).T @ (data.geom_xpos[g] - data.xpos[head])
+        if name == "head":  # two halves: the upper one's centre is a quarter height up
+            local[1] -= chain.head[1] / 4
+            assert model.geom_size[g] == pytest.approx(np.array(half) * [1, 0.5, 1])
+        elif name.startswith("eye"):
+            assert model.geom_size[g][0] == pytest.approx(half[0])
+        else:
+            assert model.geom_size[g] == pytest.approx(half)
+        assert local == pytest.approx(centre, abs=1e-12)
+
+    class Overlapping(ChainDesign):
+        def parts_at_rest(self):
+            parts = super().parts_at_rest()
+            name, body, centre, half = parts[3]  # the first segment, moved into the head
+            return parts[:3] + [(name, body, (centre[0] + 0.05, 0.0, 0.0), half)] + parts[4:]
+
+    with pytest.raises(ValueError, match="the head and the segments\\[0\\] overlap at rest"):
+        Overlapping()

@@ -193,6 +193,58 @@ class ChainDesign(SegmentChain):
             if abs(ex - fx) < chord / 2 + self.eye_radius and gap < 0:
                 raise ValueError("creature.pectoral_fin passes through the eyes: a thinner fin "
                                  "or a taller head")
+        self._check_no_overlap()
+
+    def parts_at_rest(self) -> list[tuple[str, str, tuple, tuple]]:
+        """Every geom at rest as (name, body, centre, half sizes) in the head's frame (boxes;
+        an eye: its centre and (r, r, r), a sphere)."""
+        length, height, width = self.head
+        parts = [("head", "seg0", (0.0, 0.0, 0.0), (length / 2, height / 2, width / 2))]
+        ex, ey = self.eye_position
+        r = self.eye_radius
+        parts += [(f"eye_{side}", "seg0", (ex, ey, sign * width / 2), (r, r, r))
+                  for side, sign in SIDES]
+        x, prev = 0.0, length
+        for i, (seg_len, h, w) in enumerate(self.segments, start=1):
+            x -= (prev + seg_len) / 2
+            parts.append((f"segments[{i - 1}]", f"seg{i}", (x, 0.0, 0.0),
+                          (seg_len / 2, h / 2, w / 2)))
+            prev = seg_len
+        if self.has_caudal:
+            fin_len, fin_h = self.caudal_fin
+            parts.append(("caudal_fin", f"seg{len(self.segments)}",
+                          (x - prev / 2 - fin_len / 2, 0.0, 0.0),
+                          (fin_len / 2, fin_h / 2, self.fin_thickness / 2)))
+        if self.has_pectoral:
+            chord, span = self.pectoral_fin
+            fx, fy = self.pectoral_position
+            parts += [(f"pectoral_fin ({side})", f"fin_{side}",
+                       (fx, fy, sign * (width + span) / 2),
+                       (chord / 2, self.fin_thickness / 2, span / 2)) for side, sign in SIDES]
+        return parts
+
+    def _check_no_overlap(self, tol: float = 1e-9) -> None:
+        """Refuses a body two of whose parts on different bodies overlap at rest (faces that
+        touch, as at every joint, do not)."""
+        parts = self.parts_at_rest()
+        for a in range(len(parts)):
+            for b in range(a + 1, len(parts)):
+                (na, ba, ca, ha), (nb, bb, cb, hb) = parts[a], parts[b]
+                if ba == bb:
+                    continue
+                gaps = [abs(p - q) - (u + v) for p, q, u, v in zip(ca, cb, ha, hb, strict=True)]
+                sphere = [n for n in (na, nb) if n.startswith("eye")]
+                if sphere:  # an eye against a box: the distance from its centre to the box
+                    (c, r), (box_c, box_h) = ((ca, ha[0]), (cb, hb)) if na.startswith("eye") \
+                        else ((cb, hb[0]), (ca, ha))
+                    d = math.sqrt(sum(max(abs(p - q) - h, 0.0) ** 2
+                                      for p, q, h in zip(c, box_c, box_h, strict=True)))
+                    inside = d < r - tol
+                else:
+                    inside = all(g < -tol for g in gaps)
+                if inside:
+                    raise ValueError(f"creature: the {na} and the {nb} overlap at rest (a body "
+                                     f"that intersects itself cannot be built)")
 
     # --- geometry -------------------------------------------------------------------------
 
