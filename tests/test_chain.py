@@ -162,7 +162,7 @@ def test_a_body_whose_parts_overlap_at_rest_is_refused():
     geoms = {model.geom(g).name: g for g in range(model.ngeom) if model.geom_bodyid[g]}
     names = {"head": "box0_dorsal", "eye_left": "eye_left_ball", "segments[0]": "box1",
              "caudal_fin": "caudal_fin", "pectoral_fin (left)": "fin_left"}
-    for name, body, centre, half in chain.parts_at_rest():
+    for name, _body, centre, half in chain.parts_at_rest():
         if name not in names:
             continue
         g = geoms[names[name]]
