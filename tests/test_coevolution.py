@@ -248,3 +248,17 @@ def test_the_coevolution_recipe_is_the_physical_water_and_the_papers_task():
     short = replace(recipe.episode, task=replace(recipe.task, steps=30))
     f = BodyEvaluator(short, threads=2).evaluate(genomes(4, seed=5, settings=short)).fitness
     assert np.all(np.isfinite(f))
+
+
+@pytest.mark.parametrize("kind", ["sep-cmaes", "nevergrad"])
+def test_other_optimizers_evolve_the_joint_genome(kind, tmp_path):
+    from aquaevo.experiment.run import evolve
+    from aquaevo.experiment.settings import Settings, replace_settings
+
+    settings = replace_settings(Settings(creature=ChainDesign(),
+                                         morphology=MorphologySettings(True)),
+                                brain={"hidden": 4, "biases": True}, task={"steps": 30},
+                                optimizer={"kind": kind}, cmaes={"population": 6},
+                                nevergrad={"population": 6}, run={"generations": 2})
+    summary = evolve(settings, tmp_path / kind, threads=2, progress=False)
+    assert np.isfinite(summary["best"]) and summary["convergence"]["passed"]
