@@ -262,3 +262,54 @@ def test_other_optimizers_evolve_the_joint_genome(kind, tmp_path):
                                 nevergrad={"population": 6}, run={"generations": 2})
     summary = evolve(settings, tmp_path / kind, threads=2, progress=False)
     assert np.isfinite(summary["best"]) and summary["convergence"]["passed"]
+
+
+def test_map_elites_never_files_a_diverged_genome_and_resumes_exactly():
+    from aquaevo.optim.factory import initial_sampler
+    from aquaevo.optim.mapelites import MapElites, MapElitesSettings
+
+    def describe(x):
+        return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])),
+                         0.5 + 0.5 * np.tanh(x[:, 1])], axis=1)
+
+    def make():
+        return MapElites(6, MapElitesSettings(population=8, emitters=2, cells=(4, 4)), seed=3,
+                         sampler=initial_sampler(1, 0.5), describe=describe)
+
+    opt, twin = make(), make()
+    for g in range(5):
+        x = opt.ask()
+        fitness = np.abs(x).sum(axis=1)
+        fitness[::3] = np.inf  # a third diverge
+        opt.tell(fitness)
+        if g == 2:
+            twin.load_state_dict(opt.state_dict())
+    elites = opt.elites()
+    assert len(elites["fitness"]) and np.all(np.isfinite(elites["fitness"]))
+    assert len(opt.archive) == len(elites["fitness"])  # nothing else in the archive
+    x, y = opt.ask(), None
+    for _ in range(2):  # the twin, restored after generation 2, asks what the run asked
+        y = twin.ask()
+        f = np.abs(y).sum(axis=1)
+        f[::3] = np.inf
+        twin.tell(f)
+    y = twin.ask()
+    assert np.array_equal(x, y)
+
+
+def test_archive_files_of_different_generations_are_told_apart(tmp_path):
+    from aquaevo.experiment.errors import RunError
+    from aquaevo.experiment.rundir import load_cell, write_archive
+
+    def elites(fitness):
+        return {"cell": np.array([[0, 1], [2, 3]]), "measures": np.array([[3.0, 0.2], [9.0, 0.7]]),
+                "fitness": np.array(fitness), "genomes": np.arange(8.0).reshape(2, 4)}
+
+    write_archive(tmp_path, elites([5.0, 6.0]), ("fineness", "bending_share"))
+    genome, info = load_cell(tmp_path, (2, 3), 4)
+    assert genome.tolist() == [4.0, 5.0, 6.0, 7.0] and info == {"fitness": 6.0, "cell": (2, 3)}
+    csv = (tmp_path / "archive.csv").read_text()
+    write_archive(tmp_path, elites([5.0, 5.5]), ("fineness", "bending_share"))
+    (tmp_path / "archive.csv").write_text(csv)  # the genomes of a later generation
+    with pytest.raises(RunError, match="are of different generations"):
+        load_cell(tmp_path, (2, 3), 4)

@@ -42,8 +42,9 @@
 //   7 .. 7+n      committed phases;   7+n .. 7+2n pending phases
 //   7+2n ..       R (n), Omega (n), target (n) of the current control step
 //   7+5n          dist: the current control step's term of eq. (4), sum_j |light - sensor_j|
-//   7+5n+1 ..     out (2n): the network's raw outputs of the current control step
-//   7+7n+1 ..     x (n_in): its inputs (table 1, scaled as fed to the network)
+//   7+5n+1 ..     out (n_out = 2 nslot, 2n by default): the network's raw outputs of the
+//                 current control step
+//   7+5n+1+n_out  x (n_in): its inputs (table 1, scaled as fed to the network)
 
 #include <math.h>
 #include <stdio.h>

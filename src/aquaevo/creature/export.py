@@ -27,14 +27,20 @@ def export_creature(creature, path: Path, *, start) -> Path:
     creature.build(spec, list(start))
     xml = spec.to_xml()
     tmp = path.with_name(path.name + ".tmp.xml")
-    tmp.write_text(xml)
     try:
-        checked = MjcfCreature(path=str(tmp), keep_gains=True)
+        tmp.write_text(xml)
+        try:
+            checked = MjcfCreature(path=str(tmp), keep_gains=True)
+        except ValueError as err:
+            raise ValueError(f"the exported body would not be a valid MJCF creature: "
+                             f"{err}") from None
         if checked.n_actuators != creature.n_actuators:  # (the contract read it all)
-            raise ValueError(f"{checked.n_actuators} servos read back, "
-                             f"{creature.n_actuators} written")
-    except ValueError as err:
-        tmp.unlink()
-        raise ValueError(f"the exported body would not be a valid MJCF creature: {err}") from None
-    os.replace(tmp, path)
+            raise ValueError(f"the exported body would not be a valid MJCF creature: "
+                             f"{checked.n_actuators} servos read back, {creature.n_actuators} "
+                             f"written")
+        os.replace(tmp, path)
+    except OSError as err:
+        raise ValueError(f"cannot write {path}: {err.strerror}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     return path

@@ -16,6 +16,7 @@ import os
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 
+import mujoco
 import numpy as np
 
 from aquaevo._native import engine_timers_off
@@ -43,8 +44,10 @@ class BodyEvaluator(Reusing):
         self._cache_lights: bytes | None = None
         self._worlds: OrderedDict[bytes, World | None] = OrderedDict()
         self._cache_bodies = cache_bodies
-        self.refused = 0  # bodies that could not be built, over this evaluator's life
-        self.compiled = 0  # worlds built, over its life
+        # distinct bodies (not genomes) that could not be built / were built, over this
+        # evaluator's life, in this process (on Ray: in each actor)
+        self.refused = 0
+        self.compiled = 0
 
     @property
     def genome_size(self) -> int:
@@ -81,7 +84,12 @@ class BodyEvaluator(Reusing):
 
         def run(i: int) -> float:
             world = worlds[i]
-            return np.inf if world is None else evaluate_serial(genomes[i, n:], world)
+            if world is None:
+                return np.inf
+            try:
+                return evaluate_serial(genomes[i, n:], world)
+            except mujoco.FatalError:  # MuJoCo refused the episode: diverged, as in the batch
+                return np.inf
 
         with engine_timers_off(), ThreadPoolExecutor(min(self.threads, len(genomes))) as pool:
             fitness = np.array(list(pool.map(run, range(len(genomes)))), dtype=np.float64)

@@ -114,7 +114,11 @@ def write_archive(run_dir: Path, elites: dict, descriptors: tuple[str, ...]) -> 
                                                       elites["fitness"], strict=True)):
         out.writerow([f"{cell[0]},{cell[1]}", *map(repr, map(float, measures)),
                       repr(float(fitness)), k])
-    _atomic_write(run_dir / ARCHIVE_GENOMES, lambda f: np.savez(f, genomes=elites["genomes"]))
+    # the genomes with their cells and fitness, so that a reader can tell a pair of files
+    # written by different generations (the files are replaced one after the other)
+    _atomic_write(run_dir / ARCHIVE_GENOMES, lambda f: np.savez(
+        f, genomes=elites["genomes"], cells=np.asarray(elites["cell"], np.int64).reshape(-1, 2),
+        fitness=np.asarray(elites["fitness"], np.float64)))
     text = buf.getvalue()
     _atomic_write(run_dir / ARCHIVE, lambda f: f.write(text.encode()))
 
@@ -144,9 +148,14 @@ def load_cell(run_dir: Path, cell: tuple[int, int], size: int) -> tuple[np.ndarr
         raise RunError(f"cell {cell[0]},{cell[1]} of {run_dir / ARCHIVE} holds no elite; filled "
                        f"cells: {filled}{' ...' if len(rows) > 12 else ''}")
     row = rows[tuple(cell)]
+    k = row["genome_id"]
     with np.load(run_dir / ARCHIVE_GENOMES) as f:
-        genomes = f["genomes"]
-    genome = np.asarray(genomes[row["genome_id"]], dtype=np.float64)
+        genomes, cells, fitness = f["genomes"], f["cells"], f["fitness"]
+    if not (k < len(genomes) and tuple(cells[k]) == tuple(cell) and fitness[k] == row["fitness"]):
+        raise RunError(f"{run_dir / ARCHIVE} and {ARCHIVE_GENOMES} are of different generations "
+                       f"(a run writing them, or stopped between the two): run the command again, "
+                       f"or resume the run")
+    genome = np.asarray(genomes[k], dtype=np.float64)
     if genome.shape != (size,):
         raise RunError(f"{run_dir / ARCHIVE_GENOMES} holds genomes of {genome.shape} genes, the "
                        f"run's need {size}")

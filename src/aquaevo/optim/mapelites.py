@@ -4,8 +4,8 @@ CMA-ME (Fontaine et al. 2020): a grid archive over two descriptors of each genom
 by ``emitters`` evolution-strategy emitters, each a separable CMA-ES (``es = "sep_cma_es"``,
 or ``"lm_ma_es"``: a limited-memory one; full CMA-ES is refused above its size limit, as for
 ``kind = "cmaes"``) ranked by improvement of the archive (``ranker = "2imp"``). pyribs maximises:
-it is told -fitness; a diverged genome is told -1e30 (it may hold an empty cell, never one with a
-real elite, and is left out of ``archive.csv``).
+it is told -fitness; a diverged genome is told -1e30, below every cell's first threshold, so it
+never enters the archive.
 
 The descriptors come from the run (a function of the genomes: the body's fineness ratio and the
 share of its length that bends, ``aquaevo.creature.morphology.descriptors``), so the optimizer
@@ -36,7 +36,7 @@ class MapElitesSettings:
     ranker: str = "2imp"  # CMA-ME's: improvement of the archive, new cells first
     cells: tuple[int, int] = (10, 10)  # the grid, along the first and the second descriptor
     # the descriptors' ranges (a body outside is put in the nearest edge cell)
-    fineness_range: tuple[float, float] = (2.0, 20.0)
+    fineness_range: tuple[float, float] = (2.0, 26.0)
     bending_range: tuple[float, float] = (0.0, 1.0)
 
     def __post_init__(self) -> None:
@@ -85,8 +85,11 @@ class MapElites(BestTracker):
         seeds = np.random.SeedSequence([seed, 0x9E1]).generate_state(settings.emitters + 2)
         rng = np.random.default_rng(int(seeds[0]))
         x0 = sampler(rng, 1, n)[0]  # the emitters start at one draw of the initial distribution
+        # learning_rate 1: a cell's threshold is its elite's objective (MAP-Elites' rule, CMA-ME),
+        # and a diverged genome (told -DIVERGED) is below the first threshold: never inserted
         archive = GridArchive(solution_dim=n, dims=list(settings.cells),
                               ranges=[settings.fineness_range, settings.bending_range],
+                              learning_rate=1.0, threshold_min=-DIVERGED / 2,
                               seed=int(seeds[1]))
         batch = settings.population // settings.emitters
         emitters = [EvolutionStrategyEmitter(archive, x0=x0, sigma0=settings.sigma0,
