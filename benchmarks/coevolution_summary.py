@@ -1,0 +1,215 @@
+"""The tables and figure of docs/coevolution.md, from the runs of examples/coevolution.toml.
+
+For every run directory ``STUDY/<name>-seed<S>/``: the best co-evolved body's `aquaevo analyze`
+(computed and saved as analysis.json when missing: eq. (4) at dt, dt/2, dt/4, the closest
+approach to the light, speed, St, slip), its decoded body (segments, bendings, fins, fineness),
+against the fish evolved in examples/water.toml with the paper's GA on the same seed
+(``--fish DIR``: DIR/fish-seed<S>/history.csv or DIR/fish-seed<S>-history.csv, e.g.
+docs/figures/physical: its best at the same number of evaluations); the
+archive's coverage (filled cells), and, for every filled cell, the closest its elite's eyes come
+to the light (one episode each): how many distinct body plans reach it (<= 0.5 m). The figure: each
+seed's archive as a heat map, and the bodies of the archive's four corner elites (the filled
+cells nearest each corner) at rest, from the side and from above.
+Usage: python benchmarks/coevolution_summary.py runs/coevolution [--fish runs/swimmers-physical]
+       [--figure docs/figures/coevolution.png] [--json docs/figures/coevolution.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from aquaevo.creature import creature_to_dict  # noqa: E402
+from aquaevo.creature.morphology import descriptors  # noqa: E402
+from aquaevo.evaluate import record  # noqa: E402
+from aquaevo.experiment.rundir import (  # noqa: E402
+    load_cell,
+    load_elite,
+    read_archive,
+    read_history,
+    saved_settings,
+)
+from aquaevo.measure.analysis import analyze  # noqa: E402
+from aquaevo.task.world import build_world  # noqa: E402
+
+REACHED_M = 0.5
+
+
+def fish_at(fish_dir: Path, seed: int, evaluations: float) -> float | None:
+    """The best fitness the fish's run (same seed) had after at most ``evaluations`` episodes."""
+    for path in (fish_dir / f"fish-seed{seed}" / "history.csv",
+                 fish_dir / f"fish-seed{seed}-history.csv"):  # (a run, or docs/figures' copy)
+        if path.exists():
+            break
+    else:
+        return None
+    h = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    done = h[h[:, 6] <= evaluations]
+    return float(done[:, 1].min()) if len(done) else None
+
+
+def closest(episode, genome) -> float:
+    rec = record(genome, world=build_world(episode))
+    return float("inf") if rec.diverged else float(rec.light_distance(
+        np.array(episode.task.light)).min())
+
+
+def measure(run: Path, fish_dir: Path | None) -> dict:
+    settings = saved_settings(run)
+    full = settings.episode
+    genome, info = load_elite(run, full.genome_size)
+    episode, brain = full.body_of(genome)
+    path = run / "analysis.json"
+    doc = json.loads(path.read_text()) if path.exists() and \
+        path.stat().st_mtime >= (run / "elite.npz").stat().st_mtime else None
+    if doc is None:
+        doc = analyze(brain, episode)
+        doc["body"] = creature_to_dict(episode.creature)
+        path.write_text(json.dumps(doc, indent=2) + "\n")
+    history = read_history(run)
+    evaluations = float(history[-1, 6])
+    rows = read_archive(run)
+    cells = []
+    for r in rows:
+        g, _ = load_cell(run, r["cell"], full.genome_size)
+        e, b = full.body_of(g)
+        cells.append({"cell": list(r["cell"]), "fitness": r["fitness"],
+                      "fineness": r["fineness"], "bending_share": r["bending_share"],
+                      "closest_m": closest(e, b), "segments": len(e.creature.segments),
+                      "bending": list(e.creature.bending), "caudal": e.creature.has_caudal,
+                      "pectoral": e.creature.has_pectoral})
+    body = episode.creature
+    fish = fish_at(fish_dir, settings.run.seed, evaluations) if fish_dir else None
+    change = (lambda k: None if doc.get(k) is None else 100 * (doc[k] / doc["fitness"] - 1))
+    return {"run": str(run), "seed": settings.run.seed, "generations": len(history),
+            "evaluations": evaluations, "minutes": float(history[-1, 5]) / 60,
+            "fitness": doc["fitness"], "half_dt_pct": change("fitness_half_dt"),
+            "quarter_dt_pct": change("fitness_quarter_dt"),
+            "converged": doc["timestep_converged"], "closest_m": doc["min_distance_m"],
+            "body_lengths_per_s": doc["body_lengths_per_s"], "strouhal": doc["strouhal"],
+            "slip_ratio": doc["slip_ratio"], "fish_fitness": fish,
+            "segments": len(body.segments), "bending": list(body.bending),
+            "caudal": body.has_caudal, "pectoral": body.has_pectoral,
+            "length_m": body.length, "fineness": descriptors(body)[0],
+            "bending_share": descriptors(body)[1],
+            "cells_filled": len(rows), "cells_total": int(np.prod(settings.map_elites.cells)),
+            "plans_reaching": sum(c["closest_m"] <= REACHED_M for c in cells),
+            "cells": cells, "map": settings.map_elites}
+
+
+def fmt(v, f=".2f"):
+    return "-" if v is None else format(v, f)
+
+
+def table(results: list[dict]) -> str:
+    out = ["| seed | best fitness | dt/2 (%) | dt/4 (%) | converged | the fish at as many "
+           "evaluations | beats the fish | closest (m) | U (L/s) | St | slip | body | "
+           "fineness | cells filled | plans reaching the light | evaluations | minutes |",
+           "|" + "---|" * 17]
+    for m in results:
+        beats = None if m["fish_fitness"] is None else m["fitness"] < m["fish_fitness"]
+        body = (f"{m['segments']} segments ({'/'.join(b[0] for b in m['bending'])})"
+                + (", caudal" if m["caudal"] else "") + (", pectorals" if m["pectoral"] else "")
+                + f", {m['length_m']:.2f} m")
+        out.append(f"| {m['seed']} | {m['fitness']:.1f} | {fmt(m['half_dt_pct'], '+.2f')} | "
+                   f"{fmt(m['quarter_dt_pct'], '+.2f')} | {'yes' if m['converged'] else 'no'} | "
+                   f"{fmt(m['fish_fitness'], '.1f')} | "
+                   f"{'-' if beats is None else ('yes' if beats else 'no')} | "
+                   f"{m['closest_m']:.2f} | {fmt(m['body_lengths_per_s'], '.3f')} | "
+                   f"{fmt(m['strouhal'])} | {fmt(m['slip_ratio'])} | {body} | "
+                   f"{m['fineness']:.1f} | {m['cells_filled']} / {m['cells_total']} | "
+                   f"{m['plans_reaching']} | {m['evaluations']:.0f} | {m['minutes']:.1f} |")
+    return "\n".join(out)
+
+
+def corner_cells(cells: list[dict], ni: int, nj: int) -> list[dict]:
+    out = []
+    for ci, cj in ((0, 0), (ni - 1, 0), (0, nj - 1), (ni - 1, nj - 1)):
+        best = min(cells, key=lambda c: (c["cell"][0] - ci) ** 2 + (c["cell"][1] - cj) ** 2)
+        if best not in out:
+            out.append(best)
+    return out
+
+
+def body_image(run: Path, cell, width=360, height=240) -> np.ndarray:
+    import mujoco
+
+    settings = saved_settings(run)
+    g, _ = load_cell(run, tuple(cell), settings.episode.genome_size)
+    episode, _ = settings.episode.body_of(g)
+    world = build_world(episode)
+    model, data = world.model, mujoco.MjData(world.model)
+    mujoco.mj_forward(model, data)
+    with mujoco.Renderer(model, height, width) as renderer:
+        renderer.update_scene(data, camera="follow")  # the replay's camera, beside the body
+        return renderer.render().copy()
+
+
+def figure(results: list[dict], path: Path) -> None:
+    n = len(results)
+    fig, axes = plt.subplots(2, n, figsize=(5.2 * n, 8.0), dpi=100, squeeze=False,
+                             layout="constrained")
+    for k, m in enumerate(results):
+        ni, nj = m["map"].cells
+        grid = np.full((nj, ni), np.nan)
+        for c in m["cells"]:
+            grid[c["cell"][1], c["cell"][0]] = c["fitness"]
+        (x0, x1), (y0, y1) = m["map"].fineness_range, m["map"].bending_range
+        ax = axes[0, k]
+        im = ax.imshow(grid, origin="lower", extent=(x0, x1, y0, y1), aspect="auto",
+                       cmap="viridis_r")
+        for c in m["cells"]:
+            if c["closest_m"] <= REACHED_M:
+                x = x0 + (c["cell"][0] + 0.5) * (x1 - x0) / ni
+                y = y0 + (c["cell"][1] + 0.5) * (y1 - y0) / nj
+                ax.plot(x, y, "w*", ms=6)
+        fig.colorbar(im, ax=ax, label="eq. (4)")
+        ax.set_title(f"seed {m['seed']}: {m['cells_filled']} cells, {m['plans_reaching']} reach "
+                     f"the light (stars)", fontsize=9)
+        ax.set_xlabel("fineness ratio")
+        ax.set_ylabel("share of the length that bends")
+        corners = corner_cells(m["cells"], ni, nj)
+        tiles = [body_image(Path(m["run"]), c["cell"]) for c in corners]
+        tiles += [np.full((240, 360, 3), 255, np.uint8)] * (4 - len(tiles))
+        mosaic = np.concatenate([np.concatenate(tiles[:2], axis=1),
+                                 np.concatenate(tiles[2:], axis=1)], axis=0)
+        axes[1, k].imshow(mosaic)
+        axes[1, k].axis("off")
+        axes[1, k].set_title("the corners' elites at rest: " + "; ".join(
+            f"cell {c['cell'][0]},{c['cell'][1]} ({c['fineness']:.1f}, {c['bending_share']:.2f})"
+            for c in corners), fontsize=7)
+    fig.savefig(path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("study", type=Path)
+    parser.add_argument("--fish", type=Path, default=Path("runs/swimmers-physical"))
+    parser.add_argument("--figure", type=Path)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    runs = sorted((p for p in args.study.glob("*-seed*") if (p / "archive.csv").exists()),
+                  key=lambda p: int(p.name.rsplit("-seed", 1)[1]))
+    if not runs:
+        parser.error(f"no map-elites run directory (with archive.csv) in {args.study}")
+    results = [measure(r, args.fish if args.fish.exists() else None) for r in runs]
+    print(table(results))
+    if args.figure:
+        figure(results, args.figure)
+    if args.json:
+        slim = [{k: v for k, v in m.items() if k != "map"} for m in results]
+        args.json.write_text(json.dumps(slim, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
