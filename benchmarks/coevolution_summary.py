@@ -90,7 +90,10 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
                       "pectoral": e.creature.has_pectoral})
     body = episode.creature
     fish = fish_at(fish_dir, settings.run.seed, evaluations) if fish_dir else None
-    change = (lambda k: None if doc.get(k) is None else 100 * (doc[k] / doc["fitness"] - 1))
+
+    def change(k):
+        return None if doc.get(k) is None else 100 * (doc[k] / doc["fitness"] - 1)
+
     return {"run": str(run), "seed": settings.run.seed, "generations": len(history),
             "evaluations": evaluations, "minutes": float(history[-1, 5]) / 60,
             "fitness": doc["fitness"], "half_dt_pct": change("fitness_half_dt"),
