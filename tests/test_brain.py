@@ -274,3 +274,63 @@ def test_bodies_of_different_servo_counts_share_a_genome_and_ignore_their_empty_
             p["phi"][s] += 1.0
         f = Evaluator(settings, threads=2).evaluate(np.stack([genome, other]), reuse=False)
         assert f.fitness[0] == f.fitness[1] and np.isfinite(f.fitness[0])
+
+
+def test_position_servos_hold_the_angle_the_network_sets_and_equal_their_twin(rng):
+    """The shark's fins as position servos: the control step's target is the first output times
+    the joint's limit (the twin's, to 1e-12), the command closes on it with position_time, the
+    second output is unused; the fin settles at its angle; the other servos stay oscillators."""
+    from aquaevo.creature import SharkDesign
+
+    brain = BrainConfig(hidden=8, biases=True, position_servos=("m_fin_left", "m_fin_right"),
+                        position_time=0.1)
+    settings = replace(SETTINGS, creature=SharkDesign(), brain=brain)
+    world = build_world(settings)
+    pos = settings.position_indices
+    assert pos == [3, 4]
+    sl = state_slices(5)
+    for _ in range(10):
+        model, data = random_state(world, rng)
+        genome = rng.normal(size=world.layout.size) * 0.5
+        phase = rng.uniform(-10, 10, 5)
+        data.userdata[:] = genome
+        data.plugin_state[world.brain_state][sl["phase"]] = phase
+        mujoco.mj_forward(model, data)
+        ref = control_step_reference(model, data, genome, brain, world.layout, phase,
+                                     list(world.sensor_sites), world.light,
+                                     settings.physics.control_dt, position=pos)
+        st = data.plugin_state[world.brain_state]
+        for key in ("R", "Omega", "target", "phase_next"):
+            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        assert np.all(np.abs(st[sl["target"]][pos]) <= np.radians(45) + 1e-12)
+        np.testing.assert_allclose(
+            data.ctrl, servo_commands_reference(model, data, st[sl["target"]], brain, pos),
+            rtol=1e-12, atol=1e-12)
+    # held: a genome whose only hidden unit saturates puts both fins at out x 45 deg and keeps
+    # them near it, whatever the second output (within 2 deg: a proportional loop on a velocity
+    # servo leaves the water's load times position_time / kv)
+    model = world.model
+    data = mujoco.MjData(model)
+    layout = world.layout
+    genome = np.zeros(layout.size)
+    p = layout.unpack(genome)  # views
+    p["b1"][0] = 3.0  # tanh(3) = 0.995
+    p["W2"][0, 2 * 3] = 0.3  # left fin: tanh(0.3 x 0.995) = 0.290
+    p["W2"][0, 2 * 4] = -0.6  # right fin
+    p["W2"][0, 2 * 3 + 1] = 5.0  # its unused second output
+    data.userdata[:] = genome
+    mujoco.mj_step(model, data, nstep=round(2.0 / model.opt.timestep))
+    q = [data.qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]] for i in pos]
+    want = np.tanh(np.array([0.3, -0.6]) * np.tanh(3.0)) * np.radians(45)
+    np.testing.assert_allclose(q, want, atol=np.radians(2))
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"position_servos": ("m9",)}, "brain.position_servos names 'm9', which this flatfish does "
+                                   "not have; its servos are m1, m2, m3"),
+    ({"position_servos": "m1"}, "brain.position_servos must be a list of distinct servo names"),
+    ({"position_time": 0.0}, "brain.position_time must be a finite number of seconds > 0"),
+])
+def test_bad_position_servos_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        EpisodeSettings(brain=BrainConfig(**kwargs))

@@ -30,6 +30,12 @@ class BrainConfig:
     # constant tau the approach is overdamped for limit_brake >= 4 tau (damping ratio
     # 0.5 sqrt(limit_brake / tau)); shorter brakes overshoot into the stop
     limit_brake: float = 0.04
+    # servos (the creature's actuator names) driven as position servos: the network's first
+    # output for each sets its joint's angle (the output x the joint's limit) and the servo closes
+    # in on it with time constant position_time (s); its second output is unused. For a fin that
+    # must hold an angle (a shark's pectoral planes); () (default): every servo an oscillator
+    position_servos: tuple[str, ...] = ()
+    position_time: float = 0.1
 
     def __post_init__(self) -> None:
         v = self.limit_brake
@@ -37,6 +43,17 @@ class BrainConfig:
             raise ValueError(f"brain.limit_brake must be a finite number of seconds >= 0 (0: off), "
                              f"got {v!r}")
         object.__setattr__(self, "limit_brake", float(v))
+        names = self.position_servos
+        if isinstance(names, str) or not isinstance(names, list | tuple) or \
+                not all(isinstance(n, str) and n for n in names) or len(set(names)) != len(names):
+            raise ValueError(f"brain.position_servos must be a list of distinct servo names, got "
+                             f"{names!r}")
+        object.__setattr__(self, "position_servos", tuple(names))
+        v = self.position_time
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"brain.position_time must be a finite number of seconds > 0, got "
+                             f"{v!r}")
+        object.__setattr__(self, "position_time", float(v))
         for name in ("r_max", "omega_max", "max_speed"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
@@ -63,7 +80,8 @@ class BrainConfig:
 
     def plugin_config(self, *, sensors: list[str], light, substeps: int,
                       light_body: str | None = None,
-                      slots: tuple[list[int], int] | None = None) -> dict[str, str]:
+                      slots: tuple[list[int], int] | None = None,
+                      position: list[int] = ()) -> dict[str, str]:
         """The plugin's config; with ``light_body`` (a mocap body) the light is that body's
         mocap_pos, each simulation's own, and ``light`` only its default; with ``slots`` (each
         servo's slot, the number of slots) a network sized for the slots."""
@@ -85,6 +103,9 @@ class BrainConfig:
         if slots is not None:
             cfg["slots"] = " ".join(str(int(i)) for i in slots[0])
             cfg["nslot"] = str(int(slots[1]))
+        if position:  # (the position servos' actuator indices)
+            cfg["position"] = " ".join(str(int(i)) for i in position)
+            cfg["position_time"] = repr(self.position_time)
         return cfg
 
 

@@ -66,7 +66,8 @@ enum {
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
-  "normalize", "limit_brake", "light_body", "external", "slots", "nslot",
+  "normalize", "limit_brake", "light_body", "external", "slots", "nslot", "position",
+  "position_time",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
@@ -74,6 +75,8 @@ typedef struct {
   int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize, external;
   int nslot;                    // the network's actuator slots (>= nact; default nact)
   int slot[AB_MAX_ACT];         // each actuator's slot (default: its index)
+  int position[AB_MAX_ACT];     // 1: a position servo (its angle set by the network)
+  mjtNum position_time;         // s: a position servo's approach time constant
   int nparam;
   mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
   int light_mocap;              // -1: the constant light; else the mocap body holding the light
@@ -84,6 +87,7 @@ typedef struct {
   int act_child[AB_MAX_ACT];    // body the joint moves
   int act_parent[AB_MAX_ACT];   // its parent body
   mjtNum angle_scale[AB_MAX_ACT];  // rad: the joint's limit (pi if unlimited), with normalize
+  mjtNum angle_limit[AB_MAX_ACT];  // rad: the joint's limit, max(|lo|, |hi|) (0 if unlimited)
   int sensor_site[AB_MAX_SENSOR];
 } abConfig;
 
@@ -140,9 +144,11 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
     c->act_range[2 * i] = m->jnt_range[2 * jnt];
     c->act_range[2 * i + 1] = m->jnt_range[2 * jnt + 1];
     c->angle_scale[i] = mjPI;
+    c->angle_limit[i] = 0;
     if (m->jnt_limited[jnt]) {
       mjtNum lim = fmax(fabs(m->jnt_range[2 * jnt]), fabs(m->jnt_range[2 * jnt + 1]));
       if (lim > 0) c->angle_scale[i] = lim;
+      c->angle_limit[i] = lim;
     }
     c->act_child[i] = m->jnt_bodyid[jnt];
     c->act_parent[i] = m->body_parentid[c->act_child[i]];
@@ -230,6 +236,32 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
   if (sl && *sl) {
     mju_error("%s: config key 'slots' must give each of the %d actuators a distinct slot in "
               "[0, %d), got '%s'", AB_NAME, c->nact, c->nslot, ab_str(m, instance, "slots"));
+  }
+  // position servos: these actuators' first output sets the joint's angle (out x its limit) and
+  // the servo closes in on it with time constant position_time; their second output is unused
+  c->position_time = ab_number(m, instance, "position_time", 0.1, 0);
+  const char* ps = ab_str(m, instance, "position");
+  while (ps && *ps) {
+    char* end = NULL;
+    long v = strtol(ps, &end, 10);
+    if (end == ps || v < 0 || v >= c->nact || (*end && *end != ' ' && *end != ',' &&
+                                               *end != '\t')) {
+      mju_error("%s: config key 'position' must list actuator indices in [0, %d), got '%s'",
+                AB_NAME, c->nact, ab_str(m, instance, "position"));
+    }
+    c->position[v] = 1;
+    ps = end;
+    while (*ps == ' ' || *ps == ',' || *ps == '\t') ps++;
+  }
+  for (int i = 0; with_actuators && i < c->nact; i++) {
+    if (c->position[i] && !c->act_limited[i]) {
+      const char* name = mj_id2name(m, mjOBJ_ACTUATOR, i);
+      mju_error("%s: actuator '%s' is a position servo ('position'), so its joint needs a "
+                "range (limited)", AB_NAME, name ? name : "(unnamed)");
+    }
+    if (c->position[i] && !(c->position_time > 0)) {
+      mju_error("%s: config key 'position_time' must be > 0 with position servos", AB_NAME);
+    }
   }
   c->nin = 7 * c->nslot + 4 * c->nsensor;
   c->nout = 2 * c->nslot;
@@ -384,6 +416,12 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
   }
   for (int i = 0; i < n; i++) {
     const int sl = c->slot[i];
+    if (c->position[i]) {  // the joint angle the servo holds: out x the joint's limit (rad)
+      R[i] = Omega[i] = 0;
+      target[i] = out[2 * sl] * c->angle_limit[i];
+      phase_p[i] = phase[i];
+      continue;
+    }
     R[i] = c->r_max * 0.5 * (out[2 * sl] + 1);
     Omega[i] = c->omega_max * 0.5 * (out[2 * sl + 1] + 1);
     target[i] = R[i] * sin(phase[i] + phi[sl]);
@@ -401,8 +439,9 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
 static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* target,
                               mjtNum* ctrl) {
   for (int i = 0; i < c->nact; i++) {
-    mjtNum u = target[i];
     mjtNum q = d->qpos[c->act_qpos[i]];
+    // a position servo: the speed that closes on its angle with time constant position_time
+    mjtNum u = c->position[i] ? (target[i] - q) / c->position_time : target[i];
     if (c->limit_brake > 0 && c->act_limited[i] && isfinite(q)) {  // a diverged state: as it is
       mjtNum up = (c->act_range[2 * i + 1] - q) / c->limit_brake;
       mjtNum down = (c->act_range[2 * i] - q) / c->limit_brake;

@@ -94,10 +94,14 @@ def network_inputs_reference(
 
 
 def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target: np.ndarray,
-                             config: BrainConfig) -> np.ndarray:
-    """The servos' commands (nu,) rad/s at the current physics step: the control step's targets,
-    each limited towards its joint's limit to (distance to the limit) / ``config.limit_brake``."""
+                             config: BrainConfig, position=()) -> np.ndarray:
+    """The servos' commands (nu,) rad/s at the current physics step: the control step's targets
+    (a position servo's, among ``position``: (its angle - the joint's) / position_time), each
+    limited towards its joint's limit to (distance to the limit) / ``config.limit_brake``."""
     command = np.array(target, dtype=float)
+    for i in position:
+        q = data.qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]]
+        command[i] = (target[i] - q) / config.position_time
     if config.limit_brake <= 0:
         return command
     for i in range(model.nu):
@@ -116,7 +120,7 @@ def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target:
 def control_step_reference(
     model: mujoco.MjModel, data: mujoco.MjData, genome: np.ndarray, config: BrainConfig,
     layout: GenomeLayout, phase: np.ndarray, sensors: list[int], light: np.ndarray,
-    control_dt: float, slots: tuple[list[int], int] | None = None,
+    control_dt: float, slots: tuple[list[int], int] | None = None, position=(),
 ) -> dict[str, np.ndarray]:
     """One control step from the current state and oscillator ``phase`` (n_act,): the network's
     outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase (with
@@ -129,7 +133,14 @@ def control_step_reference(
     R = config.r_max * 0.5 * (out[2 * where] + 1)
     Omega = config.omega_max * 0.5 * (out[2 * where + 1] + 1)
     phi = p["phi"][where]
+    target = R * np.sin(phase + phi)
+    phase_next = phase + Omega * control_dt
+    for i in position:  # a position servo: its angle, out x the joint's limit
+        joint = model.actuator_trnid[i, 0]
+        target[i] = out[2 * where[i]] * np.max(np.abs(model.jnt_range[joint]))
+        R[i] = Omega[i] = 0.0
+        phase_next[i] = phase[i]
     return {
         "inputs": x, "outputs": out, "R": R, "Omega": Omega,
-        "target": R * np.sin(phase + phi), "phase_next": phase + Omega * control_dt,
+        "target": target, "phase_next": phase_next,
     }

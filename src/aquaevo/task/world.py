@@ -113,6 +113,11 @@ class EpisodeSettings:
     def __post_init__(self) -> None:
         if self.morphology.evolve:
             body_genome(self.creature)  # refuses a creature that is not a chain
+        for name in self.brain.position_servos:
+            if name not in self.creature.actuator_names:
+                raise ValueError(f"brain.position_servos names {name!r}, which this "
+                                 f"{self.creature.kind} does not have; its servos are "
+                                 f"{', '.join(self.creature.actuator_names)}")
         if self.task.n_lights and self.task.light_distance_m[0] < self.creature.length:
             raise ValueError(f"task.light_distance_m = {list(self.task.light_distance_m)} puts "
                              f"lights inside the creature (its body length is "
@@ -135,6 +140,12 @@ class EpisodeSettings:
         slots = creature.brain_slots
         return self.brain.layout(creature.n_actuators, len(creature.sensor_names),
                                  slots[1] if slots else None)
+
+    @property
+    def position_indices(self) -> list[int]:
+        """The actuator indices of the brain's position servos."""
+        names = self.creature.actuator_names
+        return [names.index(n) for n in self.brain.position_servos]
 
     @property
     def body_genes(self) -> int:
@@ -236,7 +247,8 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
         config = settings.brain.plugin_config(
             sensors=settings.creature.sensor_names, light=settings.task.light,
             substeps=settings.physics.substeps, light_body=LIGHT_BODY,
-            slots=settings.creature.brain_slots)
+            slots=settings.creature.brain_slots,
+            position=settings.position_indices)
         plugin.config = {**config, "external": "1"} if external else config
     return spec
 
