@@ -220,7 +220,7 @@ def test_out_directory_with_a_run_is_refused_unless_force_and_settings_must_matc
         ("[ga]\ncrossover_rate = 2\n", "ga.crossover_rate must be a probability in"),
         ("not toml at all [", "is not valid TOML"),
         ('[optimizer]\nkind = "pso"\n', "optimizer.kind must be one of ga, cmaes, sep-cmaes, "
-                                         "nevergrad, got 'pso'"),
+                                         "nevergrad, map-elites, got 'pso'"),
         ('[optimizer]\nkind = "nevergrad"\n[nevergrad]\noptimizer = "TwoPointDE"\n',
          "nevergrad.optimizer 'TwoPointDE' is not in nevergrad's registry; did you mean "
          "TwoPointsDE"),
