@@ -29,6 +29,22 @@ static void aq_friction_point(mjtNum kf, const mjtNum x[3], const mjtNum n[3], m
   v_add(T, r);
 }
 
+// the 7-point degree-5 rule on a triangle (Dunavant 1985): barycentric points and weights (the
+// weights sum to 1: times the triangle's area)
+static void aq_dunavant7(mjtNum bary[7][3], mjtNum weight[7]) {
+  const mjtNum r15 = sqrt(15.0);
+  const mjtNum b1 = (6 - r15) / 21, b2 = (6 + r15) / 21;
+  const mjtNum w1 = (155 - r15) / 1200, w2 = (155 + r15) / 1200;
+  const mjtNum rule[7][4] = {{1.0 / 3, 1.0 / 3, 1.0 / 3, 9.0 / 40},
+                             {1 - 2 * b1, b1, b1, w1}, {b1, 1 - 2 * b1, b1, w1},
+                             {b1, b1, 1 - 2 * b1, w1}, {1 - 2 * b2, b2, b2, w2},
+                             {b2, 1 - 2 * b2, b2, w2}, {b2, b2, 1 - 2 * b2, w2}};
+  for (int q = 0; q < 7; q++) {
+    for (int k = 0; k < 3; k++) bary[q][k] = rule[q][k];
+    weight[q] = rule[q][3];
+  }
+}
+
 // The same stress on a face of a box, in the box's own frame: the face's normal is sgn e_ax and
 // its axes e_i1 e_i2, (ax, i1, i2) cyclic, the point x = xa e_ax + s e_i1 + t e_i2. Every product
 // with a zero component of x, n, e1 or e2 that aq_friction_point forms is left out, and every other
@@ -82,13 +98,8 @@ void aq_box_face_friction(mjtNum kf, const mjtNum size[3], int face, const aqCov
     T[i2] += xa * t1[p];
   }
   // less the covered parts (the polygons' 7-point rule, as aq_polygon_friction)
-  const mjtNum r15 = sqrt(15.0);
-  const mjtNum b1 = (6 - r15) / 21, b2 = (6 + r15) / 21;
-  const mjtNum bary[7][3] = {{1.0 / 3, 1.0 / 3, 1.0 / 3},
-                             {1 - 2 * b1, b1, b1}, {b1, 1 - 2 * b1, b1}, {b1, b1, 1 - 2 * b1},
-                             {1 - 2 * b2, b2, b2}, {b2, 1 - 2 * b2, b2}, {b2, b2, 1 - 2 * b2}};
-  const mjtNum w1 = (155 - r15) / 1200, w2 = (155 + r15) / 1200;
-  const mjtNum weight[7] = {9.0 / 40, w1, w1, w1, w2, w2, w2};
+  mjtNum bary[7][3], weight[7];
+  aq_dunavant7(bary, weight);
   for (int c = 0; c < ncov; c++) {
     if (cov[c].face != face) continue;
     const mjtNum(*P)[2] = (const mjtNum(*)[2])cov[c].P;
@@ -129,13 +140,8 @@ void aq_rect_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mj
 void aq_polygon_friction(mjtNum kf, const mjtNum c[3], const mjtNum e1[3], const mjtNum e2[3],
                          const mjtNum n[3], const mjtNum P[][2], int np, mjtNum sign,
                          const mjtNum u[3], const mjtNum w[3], mjtNum F[3], mjtNum T[3]) {
-  const mjtNum r15 = sqrt(15.0);
-  const mjtNum b1 = (6 - r15) / 21, b2 = (6 + r15) / 21;
-  const mjtNum bary[7][3] = {{1.0 / 3, 1.0 / 3, 1.0 / 3},
-                             {1 - 2 * b1, b1, b1}, {b1, 1 - 2 * b1, b1}, {b1, b1, 1 - 2 * b1},
-                             {1 - 2 * b2, b2, b2}, {b2, 1 - 2 * b2, b2}, {b2, b2, 1 - 2 * b2}};
-  const mjtNum w1 = (155 - r15) / 1200, w2 = (155 + r15) / 1200;
-  const mjtNum weight[7] = {9.0 / 40, w1, w1, w1, w2, w2, w2};
+  mjtNum bary[7][3], weight[7];
+  aq_dunavant7(bary, weight);
   for (int k = 1; k + 1 < np; k++) {
     const mjtNum* p0 = P[0];
     const mjtNum* p1 = P[k];
