@@ -73,7 +73,12 @@ class ChainDesign(SegmentChain):
     # N m per m^2 of the smaller face a hinge joins: 5,000 gives the fish's first hinge (rear
     # body 0.09 x 0.045 m) its 20 N m
     motor_torque_per_area: float = 5000.0
-    substeps: int | None = 3  # physics steps per control step (1/180 s, as the eel and the fish)
+    # physics steps per control step: 4 (1/240 s), one more than the eel's and the fish's. At
+    # 1/180 s evolution exploited the step: the water pushes the rear joints of the narrowest
+    # ranges 1.3-1.7 x past their stops, and the stop's soft constraint (its damping switched on as
+    # a joint crosses it, an O(dt) event) set the gait: 6 of the 20 best bodies of a co-evolution
+    # run failed the criterion at 1/180 s, 1 of the same 20 at 1/240 s (docs/coevolution.md)
+    substeps: int | None = 4
     # true: the brain is sized for the largest chain (8 joints and the pectoral fins: 10 servo
     # slots; joint i in slot i - 1, the fins in slots 8 and 9), so that every chain's genome has
     # one length (a body evolved with its brain); false: one slot per servo
