@@ -7,7 +7,9 @@ against the fish evolved in examples/water.toml with the paper's GA on the same 
 (``--fish DIR``: DIR/fish-seed<S>/history.csv or DIR/fish-seed<S>-history.csv, e.g.
 docs/figures/physical: its best at the same number of evaluations); the
 archive's coverage (filled cells), and, for every filled cell, the closest its elite's eyes come
-to the light (one episode each): how many distinct body plans reach it (<= 0.5 m). The figure: each
+to the light (one episode each): how many cells' elites reach it (<= 0.5 m), each of those
+checked against the convergence criterion at dt/2 and dt/4, and how many distinct body plans
+(segments, bendings, fins; sizes aside) the converged ones are. The figure: each
 seed's archive as a heat map, and the bodies of the archive's four corner elites (the filled
 cells nearest each corner) at rest, from the side and from above.
 Usage: python benchmarks/coevolution_summary.py runs/coevolution [--fish runs/swimmers-physical]
@@ -40,6 +42,7 @@ from aquaevo.experiment.rundir import (  # noqa: E402
     saved_settings,
 )
 from aquaevo.measure.analysis import analyze  # noqa: E402
+from aquaevo.measure.convergence import timestep_convergence  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
 
 REACHED_M = 0.5
@@ -83,11 +86,16 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
     for r in rows:
         g, _ = load_cell(run, r["cell"], full.genome_size)
         e, b = full.body_of(g)
-        cells.append({"cell": list(r["cell"]), "fitness": r["fitness"],
-                      "fineness": r["fineness"], "bending_share": r["bending_share"],
-                      "closest_m": closest(e, b), "segments": len(e.creature.segments),
-                      "bending": list(e.creature.bending), "caudal": e.creature.has_caudal,
-                      "pectoral": e.creature.has_pectoral})
+        cell = {"cell": list(r["cell"]), "fitness": r["fitness"],
+                "fineness": r["fineness"], "bending_share": r["bending_share"],
+                "closest_m": closest(e, b), "segments": len(e.creature.segments),
+                "bending": list(e.creature.bending), "caudal": e.creature.has_caudal,
+                "pectoral": e.creature.has_pectoral}
+        if cell["closest_m"] <= REACHED_M:  # a reported plan: the criterion at dt/2 and dt/4
+            c = timestep_convergence(b, e)
+            cell.update(half_dt_pct=100 * c["change_half_dt"],
+                        quarter_dt_pct=100 * c["change_quarter_dt"], converged=c["passed"])
+        cells.append(cell)
     body = episode.creature
     fish = fish_at(fish_dir, settings.run.seed, evaluations) if fish_dir else None
 
@@ -107,7 +115,14 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
             "bending_share": descriptors(body)[1],
             "cells_filled": len(rows), "cells_total": int(np.prod(settings.map_elites.cells)),
             "plans_reaching": sum(c["closest_m"] <= REACHED_M for c in cells),
+            "plans_reaching_converged": sum(c.get("converged", False) for c in cells),
+            "layouts_reaching": len({plan(c) for c in cells if c.get("converged", False)}),
             "cells": cells, "map": settings.map_elites}
+
+
+def plan(c: dict) -> tuple:
+    """A body plan, sizes aside: the segments' number and bendings and the fins."""
+    return (c["segments"], tuple(c["bending"]), c["caudal"], c["pectoral"])
 
 
 def fmt(v, f=".2f"):
@@ -117,8 +132,9 @@ def fmt(v, f=".2f"):
 def table(results: list[dict]) -> str:
     out = ["| seed | best fitness | dt/2 (%) | dt/4 (%) | converged | the fish at as many "
            "evaluations | beats the fish | closest (m) | U (L/s) | St | slip | body | "
-           "fineness | cells filled | plans reaching the light | evaluations | minutes |",
-           "|" + "---|" * 17]
+           "fineness | cells filled | cells whose elite reaches the light (converged) | "
+           "distinct plans among them | evaluations | minutes |",
+           "|" + "---|" * 18]
     for m in results:
         beats = None if m["fish_fitness"] is None else m["fitness"] < m["fish_fitness"]
         body = (f"{m['segments']} segments ({'/'.join(b[0] for b in m['bending'])})"
@@ -131,7 +147,8 @@ def table(results: list[dict]) -> str:
                    f"{m['closest_m']:.2f} | {fmt(m['body_lengths_per_s'], '.3f')} | "
                    f"{fmt(m['strouhal'])} | {fmt(m['slip_ratio'])} | {body} | "
                    f"{m['fineness']:.1f} | {m['cells_filled']} / {m['cells_total']} | "
-                   f"{m['plans_reaching']} | {m['evaluations']:.0f} | {m['minutes']:.1f} |")
+                   f"{m['plans_reaching']} ({m['plans_reaching_converged']}) | "
+                   f"{m['layouts_reaching']} | {m['evaluations']:.0f} | {m['minutes']:.1f} |")
     return "\n".join(out)
 
 
