@@ -297,6 +297,34 @@ def test_map_elites_never_files_a_diverged_genome_and_resumes_exactly():
     assert np.array_equal(x, y)
 
 
+def test_every_cell_keeps_the_best_genome_ever_evaluated_in_it():
+    """MAP-Elites' rule: a cell's elite is the best of every genome whose descriptors fell in it
+    (pyribs' batch insertion with a finite threshold_min let a worse genome replace it)."""
+    from aquaevo.optim.factory import initial_sampler
+    from aquaevo.optim.mapelites import MapElites, MapElitesSettings
+
+    def describe(x):  # a coarse grid: many genomes of a generation share a cell
+        return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])),
+                         0.5 + 0.5 * np.tanh(x[:, 1])], axis=1)
+
+    opt = MapElites(5, MapElitesSettings(population=20, emitters=2, cells=(3, 3)), seed=1,
+                    sampler=initial_sampler(1, 1.0), describe=describe)
+    best: dict[tuple, float] = {}
+    for _ in range(15):
+        x = opt.ask()
+        fitness = np.sin(3 * x).sum(axis=1) + np.abs(x).sum(axis=1)  # rugged
+        fitness[::5] = np.inf
+        opt.tell(fitness)
+        cells = opt.archive.int_to_grid_index(opt.archive.index_of(describe(x)))
+        for c, f in zip(map(tuple, cells), fitness, strict=True):
+            if np.isfinite(f):
+                best[c] = min(best.get(c, np.inf), float(f))
+    elites = opt.elites()
+    kept = {tuple(c): f for c, f in zip(elites["cell"], elites["fitness"], strict=True)}
+    assert kept == best
+    assert opt.best_fitness == min(best.values())
+
+
 def test_archive_files_of_different_generations_are_told_apart(tmp_path):
     from aquaevo.experiment.errors import RunError
     from aquaevo.experiment.rundir import load_cell, write_archive

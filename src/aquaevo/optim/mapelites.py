@@ -96,7 +96,11 @@ class MapElites(BestTracker):
                                              ranker=settings.ranker, es=settings.es,
                                              batch_size=batch, seed=int(s))
                     for s in seeds[2:]]
-        self.scheduler = Scheduler(archive, emitters)
+        # genomes added one at a time: pyribs' batch insertion with a finite threshold_min
+        # sets a cell's threshold to the mean of the batch's candidates for it, after which a
+        # genome worse than the cell's elite can replace it (measured: a run's best genome lost
+        # from its cell); one at a time, a cell's threshold is its elite's objective
+        self.scheduler = Scheduler(archive, emitters, add_mode="single")
         self._asked: np.ndarray | None = None
         self._measures: np.ndarray | None = None
 
