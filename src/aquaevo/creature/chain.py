@@ -74,10 +74,10 @@ class ChainDesign(SegmentChain):
     # body 0.09 x 0.045 m) its 20 N m
     motor_torque_per_area: float = 5000.0
     # physics steps per control step: 4 (1/240 s), one more than the eel's and the fish's. At
-    # 1/180 s evolution exploited the step: the water pushes the rear joints of the narrowest
-    # ranges 1.3-1.7 x past their stops, and the stop's soft constraint (its damping switched on as
-    # a joint crosses it, an O(dt) event) set the gait: 6 of the 20 best bodies of a co-evolution
-    # run failed the criterion at 1/180 s, 1 of the same 20 at 1/240 s (docs/coevolution.md)
+    # 1/180 s co-evolution's bodies leaned on the step: 6 of the 20 best cells of a run failed
+    # the convergence criterion (their rear joints, of the narrowest ranges, pushed 1.1-1.7 x
+    # past their stops by the water); 1 of the same 20 at 1/240 s, and 3 of the 20 best of a run
+    # evolved at 1/240 s (docs/coevolution.md, "What evolution exploited")
     substeps: int | None = 4
     # true: the brain is sized for the largest chain (8 joints and the pectoral fins: 10 servo
     # slots; joint i in slot i - 1, the fins in slots 8 and 9), so that every chain's genome has
