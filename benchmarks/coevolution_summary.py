@@ -96,6 +96,19 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
             cell.update(half_dt_pct=100 * c["change_half_dt"],
                         quarter_dt_pct=100 * c["change_quarter_dt"], converged=c["passed"])
         cells.append(cell)
+    # the best cell whose elite passes the criterion (the run's best may not: a result counts
+    # only when it survives a finer timestep), checked in the order of fitness
+    best_converged = None
+    for c in sorted(cells, key=lambda c: c["fitness"]):
+        if "converged" not in c:
+            g, _ = load_cell(run, tuple(c["cell"]), full.genome_size)
+            e, b = full.body_of(g)
+            r = timestep_convergence(b, e)
+            c.update(half_dt_pct=100 * r["change_half_dt"],
+                     quarter_dt_pct=100 * r["change_quarter_dt"], converged=r["passed"])
+        if c["converged"]:
+            best_converged = c
+            break
     body = episode.creature
     fish = fish_at(fish_dir, settings.run.seed, evaluations) if fish_dir else None
 
@@ -113,11 +126,17 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
             "caudal": body.has_caudal, "pectoral": body.has_pectoral,
             "length_m": body.length, "fineness": descriptors(body)[0],
             "bending_share": descriptors(body)[1],
+            "best_converged": best_converged,
             "cells_filled": len(rows), "cells_total": int(np.prod(settings.map_elites.cells)),
             "plans_reaching": sum(c["closest_m"] <= REACHED_M for c in cells),
-            "plans_reaching_converged": sum(c.get("converged", False) for c in cells),
-            "layouts_reaching": len({plan(c) for c in cells if c.get("converged", False)}),
+            "plans_reaching_converged": sum(reaching(c) for c in cells),
+            "layouts_reaching": len({plan(c) for c in cells if reaching(c)}),
             "cells": cells, "map": settings.map_elites}
+
+
+def reaching(c: dict) -> bool:
+    """A cell whose elite reaches the light and passes the criterion at dt/2 and dt/4."""
+    return c["closest_m"] <= REACHED_M and c["converged"]
 
 
 def plan(c: dict) -> tuple:
@@ -130,18 +149,26 @@ def fmt(v, f=".2f"):
 
 
 def table(results: list[dict]) -> str:
-    out = ["| seed | best fitness | dt/2 (%) | dt/4 (%) | converged | the fish at as many "
-           "evaluations | beats the fish | closest (m) | U (L/s) | St | slip | body | "
+    out = ["| seed | best fitness | dt/2 (%) | dt/4 (%) | converged | best converged cell: "
+           "fitness (dt/2, dt/4 %) | the fish at as many "
+           "evaluations | the best converged beats the fish | closest (m) | U (L/s) | St | "
+           "slip | body | "
            "fineness | cells filled | cells whose elite reaches the light (converged) | "
            "distinct plans among them | evaluations | minutes |",
-           "|" + "---|" * 18]
+           "|" + "---|" * 19]
     for m in results:
-        beats = None if m["fish_fitness"] is None else m["fitness"] < m["fish_fitness"]
+        bc = m["best_converged"]
+        beats = None if m["fish_fitness"] is None or bc is None else \
+            bc["fitness"] < m["fish_fitness"]
+        conv = "none" if bc is None else (
+            f"{bc['fitness']:.1f} at {bc['cell'][0]},{bc['cell'][1]} "
+            f"({bc['half_dt_pct']:.2f}, {bc['quarter_dt_pct']:.2f})")
         body = (f"{m['segments']} segments ({'/'.join(b[0] for b in m['bending'])})"
                 + (", caudal" if m["caudal"] else "") + (", pectorals" if m["pectoral"] else "")
                 + f", {m['length_m']:.2f} m")
         out.append(f"| {m['seed']} | {m['fitness']:.1f} | {fmt(m['half_dt_pct'], '+.2f')} | "
                    f"{fmt(m['quarter_dt_pct'], '+.2f')} | {'yes' if m['converged'] else 'no'} | "
+                   f"{conv} | "
                    f"{fmt(m['fish_fitness'], '.1f')} | "
                    f"{'-' if beats is None else ('yes' if beats else 'no')} | "
                    f"{m['closest_m']:.2f} | {fmt(m['body_lengths_per_s'], '.3f')} | "
