@@ -188,7 +188,9 @@ def corner_cells(cells: list[dict], ni: int, nj: int) -> list[dict]:
     return out
 
 
-def body_image(run: Path, cell, width=360, height=240) -> np.ndarray:
+def body_image(run: Path, cell, width=360, height=180) -> np.ndarray:
+    """The cell's elite at rest, from its left side (top half) and from above (bottom half),
+    the camera framing the body's length."""
     import mujoco
 
     settings = saved_settings(run)
@@ -196,10 +198,23 @@ def body_image(run: Path, cell, width=360, height=240) -> np.ndarray:
     episode, _ = settings.episode.body_of(g)
     world = build_world(episode)
     model, data = world.model, mujoco.MjData(world.model)
+    model.vis.map.znear = 0.05 / model.stat.extent  # (a fraction of the pool's extent)
     mujoco.mj_forward(model, data)
+    bodies = [i for i in range(model.nbody) if model.body_rootid[i] == model.body_rootid[1]]
+    lo = np.min([data.xpos[i] for i in bodies], axis=0)
+    hi = np.max([data.xpos[i] for i in bodies], axis=0)
+    camera = mujoco.MjvCamera()
+    camera.lookat[:] = (lo + hi) / 2
+    camera.distance = 1.1 * max(float(np.max(hi - lo)), 0.3) + 0.3
+    views = []
     with mujoco.Renderer(model, height, width) as renderer:
-        renderer.update_scene(data, camera="follow")  # the replay's camera, beside the body
-        return renderer.render().copy()
+        # the world is y-up; the free camera turns about z: at elevation -90 it looks down -z (the
+        # body from its side, y up in the image), at azimuth -90 and elevation 0 down -y (above)
+        for azimuth, elevation in ((90.0, -89.9), (-90.0, 0.0)):
+            camera.azimuth, camera.elevation = azimuth, elevation
+            renderer.update_scene(data, camera=camera)
+            views.append(renderer.render().copy())
+    return np.concatenate(views, axis=0)
 
 
 def figure(results: list[dict], path: Path) -> None:
@@ -227,12 +242,12 @@ def figure(results: list[dict], path: Path) -> None:
         ax.set_ylabel("share of the length that bends")
         corners = corner_cells(m["cells"], ni, nj)
         tiles = [body_image(Path(m["run"]), c["cell"]) for c in corners]
-        tiles += [np.full((240, 360, 3), 255, np.uint8)] * (4 - len(tiles))
+        tiles += [np.full((360, 360, 3), 255, np.uint8)] * (4 - len(tiles))
         mosaic = np.concatenate([np.concatenate(tiles[:2], axis=1),
                                  np.concatenate(tiles[2:], axis=1)], axis=0)
         axes[1, k].imshow(mosaic)
         axes[1, k].axis("off")
-        axes[1, k].set_title("the corners' elites at rest: " + "; ".join(
+        axes[1, k].set_title("the corners' elites at rest (side, above):\n" + "; ".join(
             f"cell {c['cell'][0]},{c['cell'][1]} ({c['fineness']:.1f}, {c['bending_share']:.2f})"
             for c in corners), fontsize=7)
     fig.savefig(path)
