@@ -114,6 +114,7 @@ def aquaevo(*args, cwd=None):
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(tmp_path):
     cfg = tmp_path / "coevo.toml"
     cfg.write_text('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n'
@@ -155,6 +156,7 @@ MAP = ('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n[brain]\nhidden
        '[map_elites]\npopulation = 8\nemitters = 2\ncells = [5, 5]\n[run]\ngenerations = 4\n')
 
 
+@pytest.mark.slow
 def test_a_map_of_body_plans_keeps_its_archive_resumes_to_it_and_shows_any_cell(tmp_path):
     from aquaevo.experiment.rundir import read_archive
 
