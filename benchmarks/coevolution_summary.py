@@ -231,13 +231,15 @@ def figure(results: list[dict], path: Path) -> None:
         im = ax.imshow(grid, origin="lower", extent=(x0, x1, y0, y1), aspect="auto",
                        cmap="viridis_r")
         for c in m["cells"]:
-            if c["closest_m"] <= REACHED_M:
+            if c["closest_m"] <= REACHED_M:  # converged: a star; not converged: a circle
                 x = x0 + (c["cell"][0] + 0.5) * (x1 - x0) / ni
                 y = y0 + (c["cell"][1] + 0.5) * (y1 - y0) / nj
-                ax.plot(x, y, "w*", ms=6)
+                ax.plot(x, y, "w*" if c["converged"] else "wo", ms=6, mfc="w" if c["converged"]
+                        else "none")
         fig.colorbar(im, ax=ax, label="eq. (4)")
-        ax.set_title(f"seed {m['seed']}: {m['cells_filled']} cells, {m['plans_reaching']} reach "
-                     f"the light (stars)", fontsize=9)
+        ax.set_title(f"seed {m['seed']}: {m['cells_filled']} cells; {m['plans_reaching']} reach "
+                     f"the light, {m['plans_reaching_converged']} converged (stars; circles: "
+                     "not converged)", fontsize=8)
         ax.set_xlabel("fineness ratio")
         ax.set_ylabel("share of the length that bends")
         corners = corner_cells(m["cells"], ni, nj)
