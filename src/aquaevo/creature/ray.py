@@ -50,8 +50,10 @@ class RayDesign(BodyPlan):
     density: float = WATER_DENSITY  # kg/m^3, mean density of every part
     motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
     motor_torque: float = 20.0  # N m
-    # physics steps per control step (None: physics.substeps); docs/swimmers.md, "The ray"
-    substeps: int | None = 3
+    # physics steps per control step (None: physics.substeps); docs/swimmers.md, "The ray": 4
+    # (1/240 s): at 1/180 s the paper water's seed-2 elite, its fins riding their stops, failed
+    # the convergence criterion (+5.1 % at dt/2), and scored within 1 % of itself from 1/240 s on
+    substeps: int | None = 4
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "body", _three("body", self.body))
