@@ -25,24 +25,31 @@ def random_state(world, rng):
     return model, data
 
 
+def control_step_against_twin(world, settings, brain, rng, sl, n, **twin):
+    """One random state, genome and phase: the plugin's control step, checked against the NumPy
+    twin's R, Omega, target and next phase (1e-12); returns (model, data, state, twin's)."""
+    model, data = random_state(world, rng)
+    genome = rng.normal(size=world.layout.size) * 0.5
+    phase = rng.uniform(-10, 10, n)
+    data.userdata[:] = genome
+    data.plugin_state[world.brain_state][sl["phase"]] = phase
+    mujoco.mj_forward(model, data)
+    ref = control_step_reference(model, data, genome, brain, world.layout, phase,
+                                 list(world.sensor_sites), world.light,
+                                 settings.physics.control_dt, **twin)
+    st = data.plugin_state[world.brain_state]
+    for key in ("R", "Omega", "target", "phase_next"):
+        np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+    return model, data, st, ref
+
+
 @pytest.mark.parametrize(("biases", "normalize"), [(False, True), (True, True), (False, False)])
 def test_single_control_step_equals_reference(rng, biases, normalize):
     settings = replace(SETTINGS, brain=BrainConfig(biases=biases, normalize=normalize))
     world = build_world(settings)
     sl = state_slices(3)
     for _ in range(20):
-        model, data = random_state(world, rng)
-        genome = rng.normal(size=world.layout.size) * 0.5
-        phase = rng.uniform(-10, 10, 3)
-        data.userdata[:] = genome
-        data.plugin_state[world.brain_state][sl["phase"]] = phase
-        mujoco.mj_forward(model, data)
-        ref = control_step_reference(model, data, genome, settings.brain, world.layout, phase,
-                                     list(world.sensor_sites), world.light,
-                                     settings.physics.control_dt)
-        st = data.plugin_state[world.brain_state]
-        for key in ("R", "Omega", "target", "phase_next"):
-            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        model, data, st, _ = control_step_against_twin(world, settings, settings.brain, rng, sl, 3)
         np.testing.assert_array_equal(
             data.ctrl, servo_commands_reference(model, data, st[sl["target"]], settings.brain))
 
@@ -235,18 +242,8 @@ def test_a_network_sized_for_more_servos_equals_its_twin(rng, which):
     assert world.layout.n_act == 10 and world.layout.n_out == 20
     sl = state_slices(n, world.layout.n_out)
     for _ in range(10):
-        model, data = random_state(world, rng)
-        genome = rng.normal(size=world.layout.size) * 0.5
-        phase = rng.uniform(-10, 10, n)
-        data.userdata[:] = genome
-        data.plugin_state[world.brain_state][sl["phase"]] = phase
-        mujoco.mj_forward(model, data)
-        ref = control_step_reference(model, data, genome, settings.brain, world.layout, phase,
-                                     list(world.sensor_sites), world.light,
-                                     settings.physics.control_dt, slots=chain.brain_slots)
-        st = data.plugin_state[world.brain_state]
-        for key in ("R", "Omega", "target", "phase_next"):
-            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        _, _, st, ref = control_step_against_twin(world, settings, settings.brain, rng, sl, n,
+                                                  slots=chain.brain_slots)
         np.testing.assert_allclose(st[sl["inputs"]], ref["inputs"], rtol=1e-12, atol=1e-12)
         empty = sorted(set(range(10)) - set(chain.brain_slots[0]))
         assert not st[sl["inputs"]][[6 * s + a for s in empty for a in range(6)]].any()
@@ -290,18 +287,8 @@ def test_position_servos_hold_the_angle_the_network_sets_and_equal_their_twin(rn
     assert pos == [3, 4]
     sl = state_slices(5)
     for _ in range(10):
-        model, data = random_state(world, rng)
-        genome = rng.normal(size=world.layout.size) * 0.5
-        phase = rng.uniform(-10, 10, 5)
-        data.userdata[:] = genome
-        data.plugin_state[world.brain_state][sl["phase"]] = phase
-        mujoco.mj_forward(model, data)
-        ref = control_step_reference(model, data, genome, brain, world.layout, phase,
-                                     list(world.sensor_sites), world.light,
-                                     settings.physics.control_dt, position=pos)
-        st = data.plugin_state[world.brain_state]
-        for key in ("R", "Omega", "target", "phase_next"):
-            np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
+        model, data, st, _ = control_step_against_twin(world, settings, brain, rng, sl, 5,
+                                                       position=pos)
         assert np.all(np.abs(st[sl["target"]][pos]) <= np.radians(45) + 1e-12)
         np.testing.assert_allclose(
             data.ctrl, servo_commands_reference(model, data, st[sl["target"]], brain, pos),
