@@ -4,6 +4,7 @@ its TOML round trip. What every creature must do (neutral, righted, sensors, a s
 is in test_swimmers.py, with two chains among the built-ins."""
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -134,6 +135,38 @@ def test_the_body_genome_has_one_length_and_decodes_within_its_bounds():
     assert MAX_SEGMENTS == 8
     with pytest.raises(ValueError, match="a chain's body genes must be 50 finite numbers"):
         genome.decode(np.zeros(49))
+
+
+def test_fin_share_max_shrinks_an_evolved_bodys_fins_to_it_and_nothing_else():
+    """creature.fin_share_max: a decoded body's fin plates (planform scaled alike) hold at most
+    that share of its volume; the rest of the body, its volume and its plan are as without it,
+    and a body under the bound decodes as without it, exactly."""
+    from aquaevo.creature.chain import ChainGenome
+
+    free, capped = (ChainGenome(ChainDesign(fin_share_max=m), volume=0.005) for m in (None, 0.1))
+    rng = np.random.default_rng(4)
+    shrunk = 0
+    for genes in rng.normal(size=(200, free.size)) * 1.5:
+        a, b = free.decode(genes), capped.decode(genes)
+        assert b.body_volume == pytest.approx(0.005, rel=1e-12)
+        assert b.fin_volume <= 0.1 * b.body_volume * (1 + 1e-12)
+        assert (a.has_caudal, a.has_pectoral, a.bending) == (b.has_caudal, b.has_pectoral,
+                                                             b.bending)
+        if a.fin_volume <= 0.1 * a.body_volume:
+            assert a == replace(b, fin_share_max=None)
+        else:
+            shrunk += 1
+            assert b.fin_volume == pytest.approx(0.1 * b.body_volume, rel=1e-9)
+            with np.errstate(invalid="ignore"):
+                ratio = np.array(b.caudal_fin + b.pectoral_fin) / np.array(a.caudal_fin +
+                                                                          a.pectoral_fin)
+            ratio = ratio[np.isfinite(ratio)]  # (absent fins: 0 / 0)
+            assert np.allclose(ratio, ratio[0]) and ratio[0] < 1  # the planform scaled alike
+            head = np.array(b.head) / np.array(a.head)
+            assert np.allclose(head, head[0]) and head[0] > 1  # the rest grows to the volume
+    assert shrunk > 10
+    with pytest.raises(ValueError, match=r"creature.fin_share_max must be a number in \(0, 1\)"):
+        ChainDesign(fin_share_max=1.5)
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [

@@ -327,6 +327,49 @@ def test_every_cell_keeps_the_best_genome_ever_evaluated_in_it():
     assert opt.best_fitness == min(best.values())
 
 
+def _describe_first_two(x):
+    return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])), 0.5 + 0.5 * np.tanh(x[:, 1])],
+                    axis=1)
+
+
+def test_the_mutation_emitter_varies_an_elites_body_and_keeps_its_brain():
+    """map_elites.mutation_batch: genomes made from elites drawn from the archive, the body's
+    genes moved, the brain's (mutation_brain_sigma = 0) exactly an elite's; the evolution
+    strategies' genomes are those of a run without it (their seeds and start are unchanged)."""
+    from aquaevo.optim.factory import initial_sampler
+    from aquaevo.optim.mapelites import MapElites, MapElitesSettings
+
+    def make(population, mutation):
+        return MapElites(7, MapElitesSettings(population=population, emitters=2, cells=(4, 4),
+                                              mutation_batch=mutation), seed=5, body_genes=3,
+                         sampler=initial_sampler(1, 0.5), describe=_describe_first_two)
+
+    opt, without = make(12, 4), make(8, 0)
+    x = opt.ask()
+    assert np.array_equal(x[:8], without.ask())  # the ES emitters' first asks, 4 + 4
+    opt.tell(np.abs(x).sum(axis=1))
+    for _ in range(3):
+        elites = opt.elites()["genomes"]
+        x = opt.ask()
+        mutants = x[8:]
+        for m in mutants:  # each is an elite of the archive, its body moved
+            parent = elites[np.all(elites[:, 3:] == m[3:], axis=1)]
+            assert len(parent) >= 1 and not np.array_equal(parent[0][:3], m[:3])
+        opt.tell(np.abs(x).sum(axis=1))
+
+
+@pytest.mark.parametrize("bad, word", [({"mutation_batch": 20}, "mutation_batch"),
+                                       ({"mutation_batch": 3}, "multiple"),
+                                       ({"mutation_batch": 4, "mutation_sigma": 0},
+                                        "mutation_sigma"),
+                                       ({"mutation_brain_sigma": -1}, "mutation_brain_sigma")])
+def test_bad_mutation_settings_are_refused(bad, word):
+    from aquaevo.optim.mapelites import MapElitesSettings
+
+    with pytest.raises(ValueError, match=word):
+        MapElitesSettings(**bad)
+
+
 def test_archive_files_of_different_generations_are_told_apart(tmp_path):
     from aquaevo.experiment.errors import RunError
     from aquaevo.experiment.rundir import load_cell, write_archive

@@ -95,6 +95,10 @@ class ChainDesign(SegmentChain):
                                                                           (0.05, 0.40))
     pectoral_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.03, 0.15),
                                                                             (0.05, 0.30))
+    # the fins' largest share of an evolved body's volume (ChainGenome shrinks a body's fin
+    # plates, their planform alike, to it); unset: none (the default chain's fins are 7 %; an
+    # evolved body without it put 53 % of its volume in its fins: docs/coevolution.md)
+    fin_share_max: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", _lengths("head", self.head, 3))
@@ -137,6 +141,12 @@ class ChainDesign(SegmentChain):
             raise ValueError(f"creature.padded_brain must be true or false, got "
                              f"{self.padded_brain!r}")
         self._check_bounds()
+        if self.fin_share_max is not None:
+            v = self.fin_share_max
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < 1:
+                raise ValueError(f"creature.fin_share_max must be a number in (0, 1) (the fins' "
+                                 f"largest share of the body's volume), got {v!r}")
+            object.__setattr__(self, "fin_share_max", float(v))
         if self.volume is not None:
             target = positive("creature", "volume", self.volume)
             if abs(self.body_volume / target - 1) > 1e-12:  # (a saved, scaled body stays as is)
@@ -281,6 +291,12 @@ class ChainDesign(SegmentChain):
         if self.has_pectoral:
             v += 2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
         return v + 2 * 4 / 3 * math.pi * self.eye_radius ** 3
+
+    @property
+    def fin_volume(self) -> float:
+        """m^3: the fin plates'."""
+        return self.caudal_fin[0] * self.caudal_fin[1] * self.fin_thickness + \
+            2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
 
     @property
     def length(self) -> float:
@@ -428,12 +444,22 @@ class ChainGenome:
         eye = min(t.eye_radius, 0.25 * head[1], 0.1 * head[0])
         thickness = min(t.fin_thickness, 0.25 * head[1])
         pectoral_fin = (min(pectoral_fin[0], head[0]), pectoral_fin[1])
-        return replace(
-            t, head=head, segments=tuple(boxes[:n]), eye_radius=eye, fin_thickness=thickness,
-            bending=tuple(b for b, _ in joints[:n]), joint_range=tuple(r for _, r in joints[:n]),
-            caudal_fin=caudal_fin if caudal else (0.0, 0.0),
-            pectoral_fin=pectoral_fin if pectoral else (0.0, 0.0),
-            volume=self.volume, padded_brain=True)
+
+        def body(k=1.0):  # k: the fins' planform scale
+            return replace(
+                t, head=head, segments=tuple(boxes[:n]), eye_radius=eye,
+                fin_thickness=thickness, bending=tuple(b for b, _ in joints[:n]),
+                joint_range=tuple(r for _, r in joints[:n]),
+                caudal_fin=tuple(k * v for v in caudal_fin) if caudal else (0.0, 0.0),
+                pectoral_fin=tuple(k * v for v in pectoral_fin) if pectoral else (0.0, 0.0),
+                volume=self.volume, padded_brain=True)
+
+        out, top = body(), t.fin_share_max
+        fins = out.fin_volume
+        if top is not None and fins > top * out.body_volume:  # (shares: the same at any scale)
+            rest = out.body_volume - fins
+            out = body(math.sqrt(top * rest / ((1 - top) * fins)))
+        return out
 
     def layout_key(self, body: ChainDesign) -> tuple:
         """What a batch of bodies must share (one compiled model's sizes): the segments, the

@@ -74,7 +74,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     opt = make_optimizer(settings.optimizer.kind, getattr(settings, settings.optimizer.section),
                          size=settings.episode.genome_size, phases=layout.n_act,
                          seed=settings.run.seed, generations=settings.run.generations,
-                         describe=body_descriptors(settings.episode))
+                         describe=body_descriptors(settings.episode),
+                         body_genes=settings.episode.body_genes)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
     try:

@@ -32,11 +32,13 @@ def initial_genome(size: int, phases: int, rng: np.random.Generator,
 
 def make_optimizer(kind: str,
                    options: GASettings | CMAESSettings | NevergradSettings | MapElitesSettings,
-                   *, size: int, phases: int, seed: int, generations: int, describe=None):
+                   *, size: int, phases: int, seed: int, generations: int, describe=None,
+                   body_genes: int | None = None):
     """The optimizer ``kind`` (``ga``, ``cmaes``, ``sep-cmaes``, ``nevergrad``, ``map-elites``)
     over genomes of ``size`` genes whose last ``phases`` are phases, with its settings section
     ``options``, seeded by ``seed``; ``generations``: the run's (nevergrad's budget is generations
-    x population); ``describe(genomes) -> (P, 2)``: map-elites' descriptors."""
+    x population); ``describe(genomes) -> (P, 2)``: map-elites' descriptors, ``body_genes``: how
+    many genes (first) are the body's."""
     if kind == "ga":
         return GA(size, options, seed=seed, sampler=initial_sampler(phases, options.init_sigma))
     if kind in ("cmaes", "sep-cmaes"):
@@ -47,7 +49,7 @@ def make_optimizer(kind: str,
     if kind == "map-elites":
         if describe is None:
             raise ValueError("optimizer.kind = map-elites needs the genomes' descriptors")
-        return MapElites(size, options, seed=seed, describe=describe,
+        return MapElites(size, options, seed=seed, describe=describe, body_genes=body_genes,
                          sampler=initial_sampler(phases, GASettings().init_sigma))
     raise ValueError(f"optimizer.kind must be one of ga, cmaes, sep-cmaes, nevergrad, map-elites, "
                      f"got {kind!r}")

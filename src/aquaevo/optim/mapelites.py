@@ -7,6 +7,14 @@ or ``"lm_ma_es"``: a limited-memory one; full CMA-ES is refused above its size l
 it is told -fitness; a diverged genome is told -1e30, below every cell's first threshold, so it
 never enters the archive.
 
+Beside them, optionally (``mutation_batch > 0``), MAP-Elites' own variation: a Gaussian emitter
+(pyribs ``GaussianEmitter``) that mutates elites drawn uniformly from the archive, the body's
+genes by ``mutation_sigma`` and the brain's by ``mutation_brain_sigma`` (0: the elite's brain
+kept). The evolution strategies tune a body plan's brain; their steps rarely flip a plan's
+discrete genes (a bending, a fin, the number of segments, each a threshold of one gene), which
+this emitter's larger steps on the body alone do, so that other plans enter the archive with a
+brain that already swims.
+
 The descriptors come from the run (a function of the genomes: the body's fineness ratio and the
 share of its length that bends, ``aquaevo.creature.morphology.descriptors``), so the optimizer
 knows nothing of MuJoCo. State: the pyribs scheduler (archive and emitters, their generators
@@ -38,18 +46,31 @@ class MapElitesSettings:
     # the descriptors' ranges (a body outside is put in the nearest edge cell)
     fineness_range: tuple[float, float] = (2.0, 26.0)
     bending_range: tuple[float, float] = (0.0, 1.0)
+    # genomes a generation (out of population) that mutate the archive's elites; 0: none
+    mutation_batch: int = 0
+    mutation_sigma: float = 1.0  # the body genes' step (a gene's unit: tanh's argument)
+    mutation_brain_sigma: float = 0.0  # the brain genes' step; 0: the elite's brain kept
 
     def __post_init__(self) -> None:
         for name in ("population", "emitters"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"map_elites.{name} must be an integer >= 1, got {v!r}")
-        if self.population % self.emitters:
-            raise ValueError(f"map_elites.population ({self.population}) must be a multiple of "
+        v = self.mutation_batch
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < self.population:
+            raise ValueError(f"map_elites.mutation_batch must be an integer in [0, population = "
+                             f"{self.population}), got {v!r}")
+        if (self.population - self.mutation_batch) % self.emitters:
+            raise ValueError(f"map_elites.population - map_elites.mutation_batch "
+                             f"({self.population - self.mutation_batch}) must be a multiple of "
                              f"map_elites.emitters ({self.emitters})")
-        if isinstance(self.sigma0, bool) or not isinstance(self.sigma0, int | float) or \
-                not math.isfinite(self.sigma0) or self.sigma0 <= 0:
-            raise ValueError(f"map_elites.sigma0 must be a number > 0, got {self.sigma0!r}")
+        for name, least in (("sigma0", False), ("mutation_sigma", False),
+                            ("mutation_brain_sigma", True)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+                    or v < 0 or (v == 0 and not least):
+                raise ValueError(f"map_elites.{name} must be a number {'>=' if least else '>'} "
+                                 f"0, got {v!r}")
         if self.es not in ES:
             raise ValueError(f"map_elites.es must be one of {', '.join(ES)}, got {self.es!r}")
         if self.ranker not in ("2imp", "imp", "obj", "2obj", "rd", "2rd"):
@@ -73,16 +94,20 @@ DESCRIPTORS = ("fineness", "bending_share")  # archive.csv's columns, in order
 
 
 class MapElites(BestTracker):
-    """CMA-ME over genomes of ``n`` genes; ``describe(genomes) -> (P, 2)`` their descriptors."""
+    """CMA-ME over genomes of ``n`` genes, the first ``body_genes`` the body's (the mutation
+    emitter's ``mutation_sigma``; default: all of them); ``describe(genomes) -> (P, 2)`` their
+    descriptors."""
 
     def __init__(self, n: int, settings: MapElitesSettings, *, seed: int, sampler: Sampler,
-                 describe: Callable[[np.ndarray], np.ndarray]) -> None:
+                 describe: Callable[[np.ndarray], np.ndarray],
+                 body_genes: int | None = None) -> None:
         from ribs.archives import GridArchive
-        from ribs.emitters import EvolutionStrategyEmitter
+        from ribs.emitters import EvolutionStrategyEmitter, GaussianEmitter
         from ribs.schedulers import Scheduler
 
         self.n, self.settings, self.describe = n, settings, describe
-        seeds = np.random.SeedSequence([seed, 0x9E1]).generate_state(settings.emitters + 2)
+        # (the mutation emitter's seed last: the others' are those of a run without it)
+        seeds = np.random.SeedSequence([seed, 0x9E1]).generate_state(settings.emitters + 3)
         rng = np.random.default_rng(int(seeds[0]))
         x0 = sampler(rng, 1, n)[0]  # the emitters start at one draw of the initial distribution
         # learning_rate 1: a cell's threshold is its elite's objective (MAP-Elites' rule, CMA-ME),
@@ -91,11 +116,18 @@ class MapElites(BestTracker):
                               ranges=[settings.fineness_range, settings.bending_range],
                               learning_rate=1.0, threshold_min=-DIVERGED / 2,
                               seed=int(seeds[1]))
-        batch = settings.population // settings.emitters
+        batch = (settings.population - settings.mutation_batch) // settings.emitters
         emitters = [EvolutionStrategyEmitter(archive, x0=x0, sigma0=settings.sigma0,
                                              ranker=settings.ranker, es=settings.es,
                                              batch_size=batch, seed=int(s))
-                    for s in seeds[2:]]
+                    for s in seeds[2:-1]]
+        if settings.mutation_batch:
+            k = n if body_genes is None else body_genes
+            sigma = np.full(n, settings.mutation_brain_sigma)
+            sigma[:k] = settings.mutation_sigma
+            emitters.append(GaussianEmitter(archive, x0=x0, sigma=sigma,
+                                            batch_size=settings.mutation_batch,
+                                            seed=int(seeds[-1])))
         # genomes added one at a time: pyribs' batch insertion with a finite threshold_min
         # sets a cell's threshold to the mean of the batch's candidates for it, after which a
         # genome worse than the cell's elite can replace it (measured: a run's best genome lost
