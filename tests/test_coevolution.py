@@ -266,17 +266,20 @@ def test_other_optimizers_evolve_the_joint_genome(kind, tmp_path):
     assert np.isfinite(summary["best"]) and summary["convergence"]["passed"]
 
 
-def test_map_elites_never_files_a_diverged_genome_and_resumes_exactly():
+def _describe_first_two(x):
+    return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])), 0.5 + 0.5 * np.tanh(x[:, 1])],
+                    axis=1)
+
+
+@pytest.mark.parametrize("mutation", [0, 2])
+def test_map_elites_never_files_a_diverged_genome_and_resumes_exactly(mutation):
     from aquaevo.optim.factory import initial_sampler
     from aquaevo.optim.mapelites import MapElites, MapElitesSettings
 
-    def describe(x):
-        return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])),
-                         0.5 + 0.5 * np.tanh(x[:, 1])], axis=1)
-
     def make():
-        return MapElites(6, MapElitesSettings(population=8, emitters=2, cells=(4, 4)), seed=3,
-                         sampler=initial_sampler(1, 0.5), describe=describe)
+        return MapElites(6, MapElitesSettings(population=8 + mutation, emitters=2, cells=(4, 4),
+                                              mutation_batch=mutation), seed=3, body_genes=2,
+                         sampler=initial_sampler(1, 0.5), describe=_describe_first_two)
 
     opt, twin = make(), make()
     for g in range(5):
@@ -325,11 +328,6 @@ def test_every_cell_keeps_the_best_genome_ever_evaluated_in_it():
     kept = {tuple(c): f for c, f in zip(elites["cell"], elites["fitness"], strict=True)}
     assert kept == best
     assert opt.best_fitness == min(best.values())
-
-
-def _describe_first_two(x):
-    return np.stack([2 + 24 * (0.5 + 0.5 * np.tanh(x[:, 0])), 0.5 + 0.5 * np.tanh(x[:, 1])],
-                    axis=1)
 
 
 def test_the_mutation_emitter_varies_an_elites_body_and_keeps_its_brain():
