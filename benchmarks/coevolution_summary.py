@@ -32,7 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from aquaevo.creature import creature_to_dict  # noqa: E402
-from aquaevo.creature.morphology import descriptors  # noqa: E402
+from aquaevo.creature.morphology import descriptor_values, descriptors  # noqa: E402
 from aquaevo.evaluate import record  # noqa: E402
 from aquaevo.experiment.rundir import (  # noqa: E402
     load_cell,
@@ -44,6 +44,7 @@ from aquaevo.experiment.rundir import (  # noqa: E402
 from aquaevo.measure.analysis import analyze  # noqa: E402
 from aquaevo.measure.convergence import timestep_convergence  # noqa: E402
 from aquaevo.task.world import build_world  # noqa: E402
+from aquaevo.tools.report import DESCRIPTOR_LABELS  # noqa: E402
 
 REACHED_M = 0.5
 
@@ -87,7 +88,7 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
         g, _ = load_cell(run, r["cell"], full.genome_size)
         e, b = full.body_of(g)
         cell = {"cell": list(r["cell"]), "fitness": r["fitness"],
-                "fineness": r["fineness"], "bending_share": r["bending_share"],
+                **descriptor_values(e.creature),
                 "closest_m": closest(e, b), "segments": len(e.creature.segments),
                 "bending": list(e.creature.bending), "caudal": e.creature.has_caudal,
                 "pectoral": e.creature.has_pectoral}
@@ -226,7 +227,8 @@ def figure(results: list[dict], path: Path) -> None:
         grid = np.full((nj, ni), np.nan)
         for c in m["cells"]:
             grid[c["cell"][1], c["cell"][0]] = c["fitness"]
-        (x0, x1), (y0, y1) = m["map"].fineness_range, m["map"].bending_range
+        (x0, x1), (y0, y1) = m["map"].ranges
+        names = m["map"].descriptors
         ax = axes[0, k]
         im = ax.imshow(grid, origin="lower", extent=(x0, x1, y0, y1), aspect="auto",
                        cmap="viridis_r")
@@ -240,8 +242,8 @@ def figure(results: list[dict], path: Path) -> None:
         ax.set_title(f"seed {m['seed']}: {m['cells_filled']} cells; {m['plans_reaching']} reach "
                      f"the light, {m['plans_reaching_converged']} converged (stars; circles: "
                      "not converged)", fontsize=8)
-        ax.set_xlabel("fineness ratio")
-        ax.set_ylabel("share of the length that bends")
+        ax.set_xlabel(DESCRIPTOR_LABELS[names[0]], fontsize=8)
+        ax.set_ylabel(DESCRIPTOR_LABELS[names[1]], fontsize=8)
         corners = corner_cells(m["cells"], ni, nj)
         tiles = [body_image(Path(m["run"]), c["cell"]) for c in corners]
         tiles += [np.full((360, 360, 3), 255, np.uint8)] * (4 - len(tiles))
@@ -250,7 +252,7 @@ def figure(results: list[dict], path: Path) -> None:
         axes[1, k].imshow(mosaic)
         axes[1, k].axis("off")
         axes[1, k].set_title("the corners' elites at rest (side, above):\n" + "; ".join(
-            f"cell {c['cell'][0]},{c['cell'][1]} ({c['fineness']:.1f}, {c['bending_share']:.2f})"
+            f"cell {c['cell'][0]},{c['cell'][1]} ({c[names[0]]:.2f}, {c[names[1]]:.2f})"
             for c in corners), fontsize=7)
     fig.savefig(path)
 

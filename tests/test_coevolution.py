@@ -187,7 +187,9 @@ def test_a_map_of_body_plans_keeps_its_archive_resumes_to_it_and_shows_any_cell(
     doc = json.loads(aquaevo("analyze", whole, "--cell", f"{i},{j}", "--json").stdout)
     assert doc["cell"] == [i, j] and doc["body"]["kind"] == "chain"
     assert doc["fitness"] == rows[-1]["fitness"]
-    assert set(doc["body"]["descriptors"]) == {"fineness", "bending_share"}
+    assert doc["body"]["descriptors"]["fineness"] == pytest.approx(rows[-1]["fineness"])
+    assert set(doc["body"]["descriptors"]) == {"fineness", "bending_share", "segments",
+                                               "vertical_share"}
     empty = next((a, b) for a in range(5) for b in range(5)
                  if (a, b) not in {r["cell"] for r in rows})
     bad = aquaevo("analyze", whole, "--cell", f"{empty[0]},{empty[1]}")
@@ -354,6 +356,36 @@ def test_the_mutation_emitter_varies_an_elites_body_and_keeps_its_brain():
             parent = elites[np.all(elites[:, 3:] == m[3:], axis=1)]
             assert len(parent) >= 1 and not np.array_equal(parent[0][:3], m[:3])
         opt.tell(np.abs(x).sum(axis=1))
+
+
+def test_an_archive_over_the_plan_puts_every_body_in_its_plans_cell():
+    """map_elites.descriptors = ["segments", "vertical_share"] on a 7 x 5 grid: a body's cell is
+    its number of segments (2-8, one column each) and the share of its joints that bend up and
+    down (five bins of 0.24 from -0.1), whatever its sizes."""
+    from aquaevo.experiment.run import body_descriptors
+    from aquaevo.optim.factory import initial_sampler
+    from aquaevo.optim.mapelites import MapElites, MapElitesSettings
+
+    episode = replace(SETTINGS, creature=ChainDesign(), morphology=MorphologySettings(True))
+    names = ("segments", "vertical_share")
+    settings = MapElitesSettings(population=40, emitters=2, cells=(7, 5), descriptors=names,
+                                 sigma0=2.0)
+    opt = MapElites(episode.genome_size, settings, seed=0, describe=body_descriptors(
+        episode, names), sampler=initial_sampler(episode.layout.n_act, 2.0),
+        body_genes=episode.body_genes)
+    x = opt.ask()
+    cells = opt.archive.int_to_grid_index(opt.archive.index_of(opt._measures))
+    seen = set()
+    for g, (i, j) in zip(x, cells, strict=True):
+        body = episode.body_of(g)[0].creature
+        vertical = sum(b == "vertical" for b in body.bending) / len(body.bending)
+        assert i == len(body.segments) - 2 and j == min(4, int((vertical + 0.1) / 0.24))
+        seen.add((i, j))
+    assert len(seen) >= 8
+    with pytest.raises(ValueError, match="map_elites.descriptors must be two different names"):
+        MapElitesSettings(descriptors=("segments", "segments"))
+    with pytest.raises(ValueError, match="fineness, bending_share, segments, vertical_share"):
+        MapElitesSettings(descriptors=("segments", "fins"))
 
 
 @pytest.mark.parametrize("bad, word", [({"mutation_batch": 20}, "mutation_batch"),

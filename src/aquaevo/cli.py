@@ -311,11 +311,10 @@ def _analyze(args: argparse.Namespace) -> int:
     result = analyze(genome, settings)
     if run.episode.morphology.evolve:  # the elite's own body, decoded
         from aquaevo.creature import creature_to_dict
-        from aquaevo.creature.morphology import descriptors
+        from aquaevo.creature.morphology import descriptor_values
 
         result["body"] = creature_to_dict(settings.creature)
-        result["body"]["descriptors"] = dict(zip(("fineness", "bending_share"),
-                                                 descriptors(settings.creature), strict=True))
+        result["body"]["descriptors"] = descriptor_values(settings.creature)
         if args.cell is not None:
             result["cell"] = list(args.cell)
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))

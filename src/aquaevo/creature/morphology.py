@@ -32,11 +32,31 @@ def body_genome(creature) -> ChainGenome:
     return ChainGenome(creature, creature.volume or creature.body_volume)
 
 
-def descriptors(body: ChainDesign) -> tuple[float, float]:
-    """A body plan's two descriptors (map-elites' archive): its fineness ratio, the length over
-    the largest cross-section's equivalent diameter 2 sqrt(h w / pi) (a streamlined body's drag
-    per volume is least near 4.5: Hoerner 1965), and the share of its length that bends (behind
-    the head: the rest is one rigid body)."""
+def descriptor_values(body: ChainDesign) -> dict[str, float]:
+    """Every descriptor map-elites may put on its archive's axes (``[map_elites] descriptors``):
+
+    - ``fineness``: the length over the largest cross-section's equivalent diameter
+      2 sqrt(h w / pi) (a streamlined body's drag per volume is least near 4.5: Hoerner 1965);
+    - ``bending_share``: the share of the length that bends (behind the head: the rest is one
+      rigid body);
+    - ``segments``: the number of segments behind the head (2-8);
+    - ``vertical_share``: the share of the joints that bend up and down (the rest bend sideways).
+
+    The last two are the body plan itself (with the fins, what a "distinct plan" counts), so an
+    archive over them is a map of plans; the first two are its shape."""
     boxes = [body.head, *body.segments]
     diameter = max(2 * math.sqrt(h * w / math.pi) for _, h, w in boxes)
-    return body.length / diameter, 1.0 - body.head[0] / body.length
+    return {"fineness": body.length / diameter,
+            "bending_share": 1.0 - body.head[0] / body.length,
+            "segments": float(len(body.segments)),
+            "vertical_share": sum(b == "vertical" for b in body.bending) / len(body.bending)}
+
+
+DESCRIPTOR_NAMES = ("fineness", "bending_share", "segments", "vertical_share")
+
+
+def descriptors(body: ChainDesign,
+                names: tuple[str, ...] = ("fineness", "bending_share")) -> tuple[float, ...]:
+    """A body plan's descriptors ``names`` (descriptor_values), in order."""
+    values = descriptor_values(body)
+    return tuple(values[n] for n in names)

@@ -42,7 +42,6 @@ from aquaevo.experiment.rundir import (
 from aquaevo.experiment.settings import Settings, optimizer_label
 from aquaevo.measure.convergence import convergence_warning, timestep_convergence
 from aquaevo.optim.factory import make_optimizer
-from aquaevo.optim.mapelites import DESCRIPTORS
 from aquaevo.task.lights import TrainingLights
 from aquaevo.task.world import build_world
 
@@ -74,7 +73,8 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     opt = make_optimizer(settings.optimizer.kind, getattr(settings, settings.optimizer.section),
                          size=settings.episode.genome_size, phases=layout.n_act,
                          seed=settings.run.seed, generations=settings.run.generations,
-                         describe=body_descriptors(settings.episode),
+                         describe=body_descriptors(settings.episode,
+                                                   settings.map_elites.descriptors),
                          body_genes=settings.episode.body_genes)
     lights = (TrainingLights(settings.task, settings.run.seed) if settings.task.multi_light
               else None)
@@ -164,7 +164,7 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
                 if opt.best_fitness < before:
                     write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
                 if hasattr(opt, "elites"):  # map-elites: the archive after every generation
-                    write_archive(run_dir, opt.elites(), DESCRIPTORS)
+                    write_archive(run_dir, opt.elites(), settings.map_elites.descriptors)
                 history = np.vstack([history, row])
                 elapsed = row[5]
                 if (g + 1) % checkpoint_every(state_bytes) == 0 or g + 1 == generations:
@@ -211,10 +211,10 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             "convergence": convergence, "warning": warning}
 
 
-def body_descriptors(episode):
+def body_descriptors(episode, names=("fineness", "bending_share")):
     """``describe(genomes) -> (P, 2)`` of map-elites for an episode whose body evolves (None
-    otherwise): each genome's body's descriptors; a body that cannot be built gets the ranges'
-    low corner (its fitness is +inf: it holds no cell of archive.csv)."""
+    otherwise): each genome's body's descriptors ``names``; a body that cannot be built gets 0,
+    0 (its fitness is +inf: it holds no cell of archive.csv)."""
     if not episode.morphology.evolve:
         return None
     from aquaevo.creature.morphology import descriptors
@@ -223,7 +223,7 @@ def body_descriptors(episode):
         out = np.zeros((len(genomes), 2))
         for i, g in enumerate(genomes):
             try:
-                out[i] = descriptors(episode.body_of(g)[0].creature)
+                out[i] = descriptors(episode.body_of(g)[0].creature, names)
             except ValueError:
                 out[i] = -np.inf
         return np.where(np.isfinite(out), out, 0.0)

@@ -15,8 +15,9 @@ discrete genes (a bending, a fin, the number of segments, each a threshold of on
 this emitter's larger steps on the body alone do, so that other plans enter the archive with a
 brain that already swims.
 
-The descriptors come from the run (a function of the genomes: the body's fineness ratio and the
-share of its length that bends, ``aquaevo.creature.morphology.descriptors``), so the optimizer
+The descriptors come from the run (a function of the genomes: by default the body's fineness
+ratio and the share of its length that bends, or its number of segments and the share of its
+joints that bend up and down, ``aquaevo.creature.morphology.descriptors``), so the optimizer
 knows nothing of MuJoCo. State: the pyribs scheduler (archive and emitters, their generators
 inside) pickled as one byte array, so that a run resumes to the same archive.
 """
@@ -33,6 +34,9 @@ import numpy as np
 from aquaevo.optim.base import DIVERGED, BestTracker, Sampler, check_fitness
 
 ES = ("sep_cma_es", "lm_ma_es")
+# each descriptor an archive may have on an axis, and the settings key of its range
+RANGES = {"fineness": "fineness_range", "bending_share": "bending_range",
+          "segments": "segments_range", "vertical_share": "vertical_range"}
 
 
 @dataclass(frozen=True)
@@ -43,9 +47,16 @@ class MapElitesSettings:
     es: str = "sep_cma_es"  # the emitters' evolution strategy: sep_cma_es or lm_ma_es
     ranker: str = "2imp"  # CMA-ME's: improvement of the archive, new cells first
     cells: tuple[int, int] = (10, 10)  # the grid, along the first and the second descriptor
-    # the descriptors' ranges (a body outside is put in the nearest edge cell)
+    # the archive's two axes (aquaevo.creature.morphology.descriptor_values): the body's shape,
+    # fineness and bending_share, or its plan, segments and vertical_share
+    descriptors: tuple[str, str] = ("fineness", "bending_share")
+    # each descriptor's range (a body outside is put in the nearest edge cell)
     fineness_range: tuple[float, float] = (2.0, 26.0)
     bending_range: tuple[float, float] = (0.0, 1.0)
+    segments_range: tuple[float, float] = (1.5, 8.5)  # 7 cells: one a number of segments
+    # (-0.1, 1.1): five cells of 0.24 centred on 0.02 ... 0.98, none of whose edges a share of
+    # 2-8 joints can fall on (0.14 against 1/7, 0.38 against 3/8, 0.62, 0.86 against 6/7)
+    vertical_range: tuple[float, float] = (-0.1, 1.1)
     # genomes a generation (out of population) that mutate the archive's elites; 0: none
     mutation_batch: int = 0
     mutation_sigma: float = 1.0  # the body genes' step (a gene's unit: tanh's argument)
@@ -81,7 +92,12 @@ class MapElitesSettings:
                                       for c in cells):
             raise ValueError(f"map_elites.cells must be two integers >= 1, got {self.cells!r}")
         object.__setattr__(self, "cells", cells)
-        for name in ("fineness_range", "bending_range"):
+        names = tuple(self.descriptors) if isinstance(self.descriptors, list | tuple) else ()
+        if len(names) != 2 or len(set(names)) != 2 or not set(names) <= set(RANGES):
+            raise ValueError(f"map_elites.descriptors must be two different names of "
+                             f"{', '.join(RANGES)}, got {self.descriptors!r}")
+        object.__setattr__(self, "descriptors", names)
+        for name in RANGES.values():
             v = tuple(getattr(self, name))
             if len(v) != 2 or not all(isinstance(x, int | float) and math.isfinite(x)
                                       for x in v) or not v[0] < v[1]:
@@ -90,7 +106,11 @@ class MapElitesSettings:
             object.__setattr__(self, name, (float(v[0]), float(v[1])))
 
 
-DESCRIPTORS = ("fineness", "bending_share")  # archive.csv's columns, in order
+
+    @property
+    def ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The two axes' ranges, in the order of ``descriptors``."""
+        return tuple(getattr(self, RANGES[n]) for n in self.descriptors)
 
 
 class MapElites(BestTracker):
@@ -113,7 +133,7 @@ class MapElites(BestTracker):
         # learning_rate 1: a cell's threshold is its elite's objective (MAP-Elites' rule, CMA-ME),
         # and a diverged genome (told -DIVERGED) is below the first threshold: never inserted
         archive = GridArchive(solution_dim=n, dims=list(settings.cells),
-                              ranges=[settings.fineness_range, settings.bending_range],
+                              ranges=list(settings.ranges),
                               learning_rate=1.0, threshold_min=-DIVERGED / 2,
                               seed=int(seeds[1]))
         batch = (settings.population - settings.mutation_batch) // settings.emitters

@@ -131,6 +131,12 @@ def plot_held_out_lights(doc: dict, start, path: Path) -> plt.Figure:
     return fig
 
 
+DESCRIPTOR_LABELS = {"fineness": "fineness ratio: length / largest section's equivalent diameter",
+                     "bending_share": "share of the length that bends",
+                     "segments": "segments behind the head",
+                     "vertical_share": "share of the joints that bend up and down"}
+
+
 def plot_archive(rows: list[dict], map_elites, path: Path) -> plt.Figure:
     """A map-elites run's archive (archive.csv) as a heat map: each filled cell's elite's
     fitness over the two descriptors' grid (empty cells blank)."""
@@ -139,13 +145,14 @@ def plot_archive(rows: list[dict], map_elites, path: Path) -> plt.Figure:
     for r in rows:
         i, j = r["cell"]
         grid[j, i] = r["fitness"]
-    (x0, x1), (y0, y1) = map_elites.fineness_range, map_elites.bending_range
+    (x0, x1), (y0, y1) = map_elites.ranges
     fig, ax = plt.subplots(figsize=(6.0, 4.6), dpi=110)
     im = ax.imshow(grid, origin="lower", extent=(x0, x1, y0, y1), aspect="auto",
                    cmap="viridis_r", interpolation="nearest")
     fig.colorbar(im, ax=ax, label="fitness, eq. (4) (lower is better)")
-    ax.set_xlabel("fineness ratio: length / largest section's equivalent diameter")
-    ax.set_ylabel("share of the length that bends")
+    xlabel, ylabel = (DESCRIPTOR_LABELS[n] for n in map_elites.descriptors)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_title(f"archive: {len(rows)} of {ni * nj} cells filled "
                  f"(aquaevo replay DIR --cell I,J)", fontsize=10)
     fig.tight_layout()
