@@ -105,8 +105,6 @@ class MapElitesSettings:
                                  f"{getattr(self, name)!r}")
             object.__setattr__(self, name, (float(v[0]), float(v[1])))
 
-
-
     @property
     def ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """The two axes' ranges, in the order of ``descriptors``."""
