@@ -286,17 +286,22 @@ class ChainDesign(SegmentChain):
     def body_volume(self) -> float:
         """m^3: every box, fin plate and eye."""
         v = math.prod(self.head) + sum(math.prod(s) for s in self.segments)
-        if self.has_caudal:
-            v += self.caudal_fin[0] * self.caudal_fin[1] * self.fin_thickness
-        if self.has_pectoral:
-            v += 2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
+        v += self._caudal_volume  # (0 without the fin: the same sum, to the bit)
+        v += self._pectoral_volume
         return v + 2 * 4 / 3 * math.pi * self.eye_radius ** 3
 
     @property
     def fin_volume(self) -> float:
         """m^3: the fin plates'."""
-        return self.caudal_fin[0] * self.caudal_fin[1] * self.fin_thickness + \
-            2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
+        return self._caudal_volume + self._pectoral_volume
+
+    @property
+    def _caudal_volume(self) -> float:
+        return self.caudal_fin[0] * self.caudal_fin[1] * self.fin_thickness
+
+    @property
+    def _pectoral_volume(self) -> float:
+        return 2 * self.pectoral_fin[0] * self.pectoral_fin[1] * self.fin_thickness
 
     @property
     def length(self) -> float:

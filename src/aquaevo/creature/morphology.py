@@ -52,9 +52,6 @@ def descriptor_values(body: ChainDesign) -> dict[str, float]:
             "vertical_share": sum(b == "vertical" for b in body.bending) / len(body.bending)}
 
 
-DESCRIPTOR_NAMES = ("fineness", "bending_share", "segments", "vertical_share")
-
-
 def descriptors(body: ChainDesign,
                 names: tuple[str, ...] = ("fineness", "bending_share")) -> tuple[float, ...]:
     """A body plan's descriptors ``names`` (descriptor_values), in order."""
