@@ -1,5 +1,6 @@
 """`aquaevo evolve`: the run directory, determinism, resume after kill -9, bad input."""
 
+import json
 import math
 import os
 import shutil
@@ -66,6 +67,13 @@ def test_run_directory_contract(tmp_path):
     # the elite's timestep convergence, checked at the end of the run
     assert "elite at dt/2: " in out.stdout and "at dt/4: " in out.stdout
     assert "elite at dt/2: " in (run / "run.log").read_text()
+    record = json.loads((run / "convergence.json").read_text())
+    assert record["elite"]["passed"] and record["replaced"] is None
+    assert record["elite"]["fitness"] == h[:, 1].min()
+    # a run killed after its last generation, before this check, makes it when resumed
+    (run / "convergence.json").unlink()
+    aquaevo("evolve", "--resume", run, "--quiet")
+    assert json.loads((run / "convergence.json").read_text()) == record
 
 
 def test_an_unconverged_elite_gets_one_warning_line(tmp_path):
@@ -217,6 +225,7 @@ def test_out_directory_with_a_run_is_refused_unless_force_and_settings_must_matc
         ("[task]\nstart = [0, 5]\n", "task.start must be three finite numbers"),
         ("[water]\ndensity = -3.0\n", "water.density must be a finite number >= 0"),
         ("[run]\nseed = 1.5\n", "run.seed must be an integer"),
+        ("[run]\nconverged_candidates = -1\n", "run.converged_candidates must be an integer >= 0"),
         ("[ga]\ncrossover_rate = 2\n", "ga.crossover_rate must be a probability in"),
         ("not toml at all [", "is not valid TOML"),
         ('[optimizer]\nkind = "pso"\n', "optimizer.kind must be one of ga, cmaes, sep-cmaes, "
@@ -302,3 +311,54 @@ def test_a_checkpoint_from_before_the_evaluations_column_is_refused_in_one_line(
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
     assert "checkpoint format 1" in out.stderr and "cannot be resumed" in out.stderr
     assert read_history(run).shape == (2, 7)  # nothing lost; the report still reads the run
+
+
+def test_an_elite_that_fails_the_convergence_check_gives_way_to_the_best_that_passes(tmp_path):
+    """The end-of-run check: the fish at one step per control step (implicitfast), whose best
+    random genome of this draw changes by more than 3 % at dt/2. The elite becomes the best of
+    the last generation that passes (checked here one by one, independently), elite.npz and
+    convergence.json say so, and the replaced genome is kept; with converged_candidates = 0 the
+    elite stays, with the warning."""
+    from aquaevo.creature.fish import FishDesign
+    from aquaevo.evaluate import Evaluator
+    from aquaevo.experiment.run import final_elite
+    from aquaevo.experiment.rundir import RunLog
+    from aquaevo.experiment.settings import RunOptions, Settings
+    from aquaevo.optim.ga import GA, GASettings
+
+    def run(limit, where):
+        settings = Settings(creature=FishDesign(substeps=1), task=TaskSettings(steps=900),
+                            physics=PhysicsSettings(integrator="implicitfast", substeps=1),
+                            run=RunOptions(generations=1, converged_candidates=limit))
+        genomes = random_genomes(settings.episode, 24, seed=0)
+        opt = GA(settings.episode.genome_size, GASettings(population=24, elite=2, parents=2,
+                                                           random=2),
+                 sampler=lambda rng, count, n: genomes[:count])
+        evaluator = Evaluator(settings.episode)
+        fitness = evaluator.evaluate(opt.ask()).fitness
+        opt.tell(fitness)
+        where.mkdir()
+        conv, warning = final_elite(settings, where, RunLog(where / "run.log"), opt, evaluator,
+                                    None)
+        return settings, genomes, fitness, opt, conv, warning
+
+    settings, genomes, fitness, opt, conv, warning = run(16, tmp_path / "a")
+    order = np.argsort(fitness, kind="stable")
+    checks = [timestep_convergence(genomes[i], settings.episode) for i in order]
+    assert not checks[0]["passed"]  # the draw's best fails (else this test tests nothing)
+    first = next(k for k, c in enumerate(checks) if c["passed"])
+    best = order[first]
+    assert conv == checks[first] and warning is None
+    with np.load(tmp_path / "a" / "elite.npz") as z:
+        assert np.array_equal(z["genome"], genomes[best]) and z["fitness"] == fitness[best]
+    record = json.loads((tmp_path / "a" / "convergence.json").read_text())
+    assert record["candidates_checked"] == first and record["elite"]["passed"]
+    assert record["replaced"]["fitness"] == fitness[order[0]]
+    assert record["replaced"]["genome"] == genomes[order[0]].tolist()
+    assert "the elite is now candidate" in (tmp_path / "a" / "run.log").read_text()
+    # off: the elite stays, with the one warning line
+    _, _, _, opt, conv, warning = run(0, tmp_path / "b")
+    assert conv == checks[0] and warning.startswith("warning: the elite is not converged")
+    assert not (tmp_path / "b" / "elite.npz").exists()  # (the loop writes it; it is untouched)
+    record = json.loads((tmp_path / "b" / "convergence.json").read_text())
+    assert record["replaced"] is None and not record["elite"]["passed"]

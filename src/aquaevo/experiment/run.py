@@ -26,6 +26,7 @@ from aquaevo.experiment.errors import ClusterLost, RunError
 from aquaevo.experiment.progress import Progress
 from aquaevo.experiment.rundir import (
     COLUMNS,
+    CONVERGENCE,
     HISTORY,
     LOG,
     RunLog,
@@ -36,6 +37,7 @@ from aquaevo.experiment.rundir import (
     saved_settings,
     settings_difference,
     write_archive,
+    write_convergence,
     write_elite,
     write_history,
 )
@@ -115,6 +117,8 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             if ck.cache is not None:
                 evaluator.load_cache_state(ck.cache)
         if len(history) >= generations:
+            if not (run_dir / CONVERGENCE).exists():  # (killed before its end-of-run check)
+                final_elite(settings, run_dir, log, opt, evaluator, threads)
             return {"finished": True, "already": True, "generations": len(history),
                     "best": opt.best_fitness, "evaluations": evaluations,
                     "run_dir": str(run_dir)}
@@ -192,23 +196,84 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             f"{evaluator.compiled} were")
     log(f"finished: best {opt.best_fitness!r} (generation {opt.best_generation}); bookkeeping and "
         f"I/O {100 * overhead:.2f} % of generation time")
-    convergence, warning = None, ("warning: every individual diverged (scored inf): there is no "
-                                  "elite to check for timestep convergence")
-    if opt.best_genome is not None:
-        episode, genome = settings.episode.body_of(opt.best_genome)  # (its body, if it evolves)
-        convergence = timestep_convergence(genome, episode, threads=threads)
-        log(f"elite at dt/2: {convergence['fitness_half_dt']!r}, at dt/4: "
-            f"{convergence['fitness_quarter_dt']!r} (changes "
-            f"{convergence['change_half_dt']:.4%}, {convergence['change_quarter_dt']:.4%}): "
-            + ("converged" if convergence["passed"] else "NOT converged"))
-        warning = convergence_warning(convergence)
-    if warning:
-        log(warning)
+    convergence, warning = final_elite(settings, run_dir, log, opt, evaluator, threads)
     return {"finished": True, "already": False, "generations": len(history),
             "evaluations": evaluations, "best": opt.best_fitness,
             "best_generation": opt.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
             "convergence": convergence, "warning": warning}
+
+
+def final_elite(settings, run_dir, log, opt, evaluator, threads):
+    """The end-of-run timestep convergence check of the elite (``aquaevo.measure.convergence``).
+    An elite that fails it is replaced by the best of up to ``run.converged_candidates`` other
+    genomes that passes (the last generation's, by their fitness there; map-elites: the
+    archive's elites, by theirs), written to elite.npz with that fitness; the outcome is
+    convergence.json. Returns (the reported elite's check, the warning line or None)."""
+    if opt.best_genome is None:
+        warning = ("warning: every individual diverged (scored inf): there is no elite to check "
+                   "for timestep convergence")
+        log(warning)
+        return None, warning
+
+    def check(genome):
+        episode, body_genome = settings.episode.body_of(genome)  # (its body, if it evolves)
+        return timestep_convergence(body_genome, episode, threads=threads)
+
+    def line(c):
+        return (f"at dt/2: {c['fitness_half_dt']!r}, at dt/4: {c['fitness_quarter_dt']!r} "
+                f"(changes {c['change_half_dt']:.4%}, {c['change_quarter_dt']:.4%}): "
+                + ("converged" if c["passed"] else "NOT converged"))
+
+    convergence = check(opt.best_genome)
+    log("elite " + line(convergence))
+    record = {"elite": {**convergence, "fitness_told": opt.best_fitness,
+                        "generation": opt.best_generation},
+              "replaced": None, "candidates_checked": 0}
+    limit = settings.run.converged_candidates
+    if not convergence["passed"] and limit:
+        last = settings.run.generations - 1
+        for k, (genome, fitness) in enumerate(_candidates(opt, evaluator, limit)):
+            c = check(genome)
+            record["candidates_checked"] = k + 1
+            log(f"candidate {k + 1} (fitness {fitness!r}) " + line(c))
+            if c["passed"]:
+                record["replaced"] = record["elite"]
+                record["elite"] = {**c, "fitness_told": fitness, "generation": last}
+                write_elite(run_dir, genome, fitness, last)
+                log(f"the elite is now candidate {k + 1}: fitness {fitness!r} (the unconverged "
+                    f"best, {opt.best_fitness!r} of generation {opt.best_generation}, is kept in "
+                    f"{CONVERGENCE})")
+                convergence = c
+                break
+        if record["replaced"] is None:
+            log(f"none of {record['candidates_checked']} candidates converged either")
+    if record["replaced"] is not None:
+        record["replaced"]["genome"] = opt.best_genome.tolist()
+    write_convergence(run_dir, record)
+    warning = convergence_warning(convergence)
+    if warning:
+        log(warning)
+    return convergence, warning
+
+
+def _candidates(opt, evaluator, limit):
+    """Up to ``limit`` (genome, fitness) other than the elite, best first: the archive's elites
+    (map-elites) or the last generation's genomes (the evaluator's reuse cache holds exactly
+    them, also after a resume)."""
+    if hasattr(opt, "elites"):
+        elites = opt.elites()
+        genomes, fitness = elites["genomes"], elites["fitness"]
+    else:
+        cache = evaluator.cache_state()
+        genomes, fitness = cache["genomes"], cache["fitness"]
+    out = []
+    for i in np.argsort(fitness, kind="stable"):
+        if len(out) == limit or not np.isfinite(fitness[i]):
+            break
+        if not np.array_equal(genomes[i], opt.best_genome):
+            out.append((np.array(genomes[i], np.float64), float(fitness[i])))
+    return out
 
 
 def body_descriptors(episode, names=("fineness", "bending_share")):

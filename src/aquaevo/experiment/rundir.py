@@ -20,6 +20,8 @@ The run directory (these names are a contract):
   generation's genomes and fitness (a resumed run reuses, and counts, what an undisturbed one
   would). One file, so the optimizer's state and the history can never disagree. Format 1 (runs
   before the ``evaluations`` column) cannot be resumed: its evaluations are unknown;
+- ``convergence.json``: the end-of-run timestep convergence check of the elite, and the genome it
+  replaced when the best failed it (``write_convergence``);
 - ``run.log``: what happened, when.
 """
 
@@ -44,7 +46,8 @@ from aquaevo.experiment.settings import Settings, load_settings, settings_to_dic
 
 CONFIG, HISTORY, ELITE, LOG = "config.toml", "history.csv", "elite.npz", "run.log"
 CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FOLDER)
-RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG)
+CONVERGENCE = "convergence.json"  # the end-of-run timestep convergence check of the elite
+RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG, CONVERGENCE)
 HEADER = "generation,best,mean,worst,diverged,elapsed_s,evaluations"
 COLUMNS = len(HEADER.split(","))
 
@@ -95,6 +98,24 @@ class RunLog:
 def write_elite(run_dir: Path, genome: np.ndarray, fitness: float, generation: int) -> None:
     _atomic_write(run_dir / ELITE, lambda f: np.savez(
         f, genome=genome, fitness=np.float64(fitness), generation=np.int64(generation)))
+
+
+def write_convergence(run_dir: Path, record: dict) -> None:
+    """convergence.json: ``elite`` (the reported elite's fitness at dt, dt/2, dt/4, changes,
+    ``passed``, ``fitness_told``, ``generation``), ``replaced`` (null, or the same for the
+    best genome it replaced for failing the criterion, with its ``genome``) and
+    ``candidates_checked``. Diverged values are null."""
+    import json
+
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+
+    text = json.dumps(clean(record), indent=1).encode()
+    _atomic_write(run_dir / CONVERGENCE, lambda f: f.write(text))
 
 
 ARCHIVE = "archive.csv"  # map-elites: one row per filled cell

@@ -34,6 +34,11 @@ from aquaevo.water.config import WaterConfig
 class RunOptions:
     seed: int = 0  # seeds the optimizer's random generator (and the training lights')
     generations: int = 500  # generations evaluated (one history row each)
+    # when the elite fails the timestep convergence criterion at the end of the run, the best of
+    # up to this many other genomes (the last generation's; map-elites: the archive's elites)
+    # that passes it becomes the elite (convergence.json says which); 0: the elite is kept, with
+    # a warning. A run whose elite passes is not touched.
+    converged_candidates: int = 16
 
     def __post_init__(self) -> None:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -42,6 +47,11 @@ class RunOptions:
                 or self.generations < 1:
             raise ValueError(f"run.generations must be an integer >= 1, got "
                              f"{self.generations!r}")
+        if isinstance(self.converged_candidates, bool) or \
+                not isinstance(self.converged_candidates, int) or self.converged_candidates < 0:
+            raise ValueError(f"run.converged_candidates must be an integer >= 0 (0: keep an "
+                             f"elite that fails the convergence check), got "
+                             f"{self.converged_candidates!r}")
 
 
 @dataclass(frozen=True)
