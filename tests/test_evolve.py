@@ -338,7 +338,7 @@ def test_an_elite_that_fails_the_convergence_check_gives_way_to_the_best_that_pa
         fitness = evaluator.evaluate(opt.ask()).fitness
         opt.tell(fitness)
         where.mkdir()
-        conv, warning = final_elite(settings, where, RunLog(where / "run.log"), opt, evaluator,
+        conv, warning, _ = final_elite(settings, where, RunLog(where / "run.log"), opt, evaluator,
                                     None)
         return settings, genomes, fitness, opt, conv, warning
 

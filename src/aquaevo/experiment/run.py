@@ -196,12 +196,14 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             f"{evaluator.compiled} were")
     log(f"finished: best {opt.best_fitness!r} (generation {opt.best_generation}); bookkeeping and "
         f"I/O {100 * overhead:.2f} % of generation time")
-    convergence, warning = final_elite(settings, run_dir, log, opt, evaluator, threads)
+    convergence, warning, record = final_elite(settings, run_dir, log, opt, evaluator, threads)
     return {"finished": True, "already": False, "generations": len(history),
             "evaluations": evaluations, "best": opt.best_fitness,
             "best_generation": opt.best_generation,
             "bookkeeping_fraction": overhead, "seconds": total_time, "run_dir": str(run_dir),
-            "convergence": convergence, "warning": warning}
+            "convergence": convergence, "warning": warning,
+            "replaced": None if record is None else record["replaced"],
+            "elite_fitness": None if record is None else record["elite"]["fitness_told"]}
 
 
 def final_elite(settings, run_dir, log, opt, evaluator, threads):
@@ -214,7 +216,7 @@ def final_elite(settings, run_dir, log, opt, evaluator, threads):
         warning = ("warning: every individual diverged (scored inf): there is no elite to check "
                    "for timestep convergence")
         log(warning)
-        return None, warning
+        return None, warning, None
 
     def check(genome):
         episode, body_genome = settings.episode.body_of(genome)  # (its body, if it evolves)
@@ -254,7 +256,7 @@ def final_elite(settings, run_dir, log, opt, evaluator, threads):
     warning = convergence_warning(convergence)
     if warning:
         log(warning)
-    return convergence, warning
+    return convergence, warning, record
 
 
 def _candidates(opt, evaluator, limit):
