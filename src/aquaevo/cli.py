@@ -133,8 +133,8 @@ def _evolve(args: argparse.Namespace) -> int:
             print(f"the best genome failed the timestep convergence check (at dt/2: "
                   f"{100 * summary['replaced']['change_half_dt']:.2f} %, at dt/4: "
                   f"{100 * summary['replaced']['change_quarter_dt']:.2f} %): the elite is the "
-                  f"best of the other candidates that passes, fitness {summary['elite_fitness']:.2f} "
-                  f"(both in {run_dir / 'convergence.json'})")
+                  f"best of the other candidates that passes, fitness "
+                  f"{summary['elite_fitness']:.2f} (both in {run_dir / 'convergence.json'})")
         if c is not None:
             print(f"elite at dt/2: {c['fitness_half_dt']:.2f} ({100 * c['change_half_dt']:.2f} "
                   f"%), at dt/4: {c['fitness_quarter_dt']:.2f} "
