@@ -330,6 +330,13 @@ def test_every_cell_keeps_the_best_genome_ever_evaluated_in_it():
     kept = {tuple(c): f for c, f in zip(elites["cell"], elites["fitness"], strict=True)}
     assert kept == best
     assert opt.best_fitness == min(best.values())
+    # the end-of-run convergence check's candidates (should the elite fail it): the archive's
+    # other elites, best first
+    from aquaevo.experiment.run import _candidates
+
+    candidates = _candidates(opt, None, 4)
+    assert [f for _, f in candidates] == sorted(best.values())[1:5]
+    assert not any(np.array_equal(g, opt.best_genome) for g, _ in candidates)
 
 
 def test_the_mutation_emitter_varies_an_elites_body_and_keeps_its_brain():
