@@ -8,7 +8,8 @@ The run directory (these names are a contract):
   diverged counted; ``evaluations``: episodes simulated since the start, an integer: a genome
   whose fitness is reused is not simulated, with K lights a genome is K episodes, and reference
   episodes (the motionless genome's of multi-light fitness) count);
-- ``elite.npz``: the best genome so far (``genome``, ``fitness``, ``generation``);
+- ``elite.npz``: the best genome so far (``genome``, ``fitness``, ``generation``); after the
+  end-of-run check, the best genome that passes it when the best does not (``convergence.json``);
 - ``checkpoint.npz``: everything needed to continue, written atomically every generation (write,
   then rename), with the one before kept as ``checkpoint.prev.npz``. Format 2 (NumPy's .npz):
   ``meta``, a JSON string: ``{"format": 2, "optimizer": kind, "state": {...}, "elapsed": s,
