@@ -423,3 +423,56 @@ def test_archive_files_of_different_generations_are_told_apart(tmp_path):
     (tmp_path / "archive.csv").write_text(csv)  # the genomes of a later generation
     with pytest.raises(RunError, match="are of different generations"):
         load_cell(tmp_path, (2, 3), 4)
+
+
+def test_the_half_dt_screen_keeps_out_of_the_archive_the_genomes_the_step_flatters(tmp_path):
+    """map_elites.screen_half_dt: every genome that would enter the archive is re-simulated at
+    dt/2 (its own body, as the convergence check does it) and told +inf when it changes by more
+    than 3 %; the others are told their fitness. The chain at 1/120 s over 120 steps: some of a
+    first generation change by more (both paths are exercised), and none of those is archived."""
+    from aquaevo.evaluate import Evaluator
+    from aquaevo.experiment.run import body_descriptors, half_dt_screen
+    from aquaevo.experiment.settings import Settings, replace_settings
+    from aquaevo.measure.convergence import refined, relative_change
+    from aquaevo.optim.factory import make_optimizer
+
+    settings = replace_settings(
+        Settings(creature=ChainDesign(substeps=2), morphology=MorphologySettings(True)),
+        brain={"hidden": 4, "biases": True}, task={"steps": 120},
+        optimizer={"kind": "map-elites"},
+        map_elites={"population": 8, "emitters": 2, "cells": [4, 4], "screen_half_dt": True})
+    episode = settings.episode
+    opt = make_optimizer("map-elites", settings.map_elites, size=episode.genome_size,
+                         phases=episode.layout.n_act, seed=3, generations=2,
+                         describe=body_descriptors(episode, settings.map_elites.descriptors),
+                         body_genes=episode.body_genes)
+    screen = half_dt_screen(settings, opt, 2)
+    x = opt.ask()
+    f = BodyEvaluator(episode, threads=2).evaluate(x).fitness
+    enter = opt.would_enter(f)
+    assert enter.tolist() == np.isfinite(f).tolist()  # an empty archive: every finite one
+    told, episodes = screen(x, f)
+    assert episodes == enter.sum() and screen.checked == enter.sum()
+    for i in range(len(x)):
+        body_episode, brain = episode.body_of(x[i])
+        f2 = Evaluator(refined(body_episode, 2)).evaluate(brain[None], reuse=False).fitness[0]
+        out = enter[i] and relative_change(f[i], f2) > 0.03
+        assert told[i] == (np.inf if out else f[i])
+    assert 0 < screen.rejected < enter.sum()
+    opt.tell(told)
+    archived = opt.elites()["genomes"]
+    for i in np.flatnonzero(np.isinf(told) & np.isfinite(f)):
+        assert not any(np.array_equal(x[i], g) for g in archived)
+    # a run without the key has no screen
+    plain = replace_settings(settings, map_elites={"screen_half_dt": False})
+    assert half_dt_screen(plain, opt, 2) is None
+    # in a run: the dt/2 episodes count in history.csv's evaluations, run.log says how many
+    from aquaevo.experiment.rundir import read_history
+    from aquaevo.experiment.run import evolve
+
+    run = replace_settings(settings, run={"generations": 2})
+    evolve(run, tmp_path / "r", threads=2, progress=False)
+    line = next(t for t in (tmp_path / "r" / "run.log").read_text().splitlines()
+                if "screen at dt/2: " in t)
+    checked = int(line.split("screen at dt/2: ")[1].split()[0])
+    assert read_history(tmp_path / "r")[-1, 6] == 2 * 8 + checked

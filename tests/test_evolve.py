@@ -226,6 +226,7 @@ def test_out_directory_with_a_run_is_refused_unless_force_and_settings_must_matc
         ("[water]\ndensity = -3.0\n", "water.density must be a finite number >= 0"),
         ("[run]\nseed = 1.5\n", "run.seed must be an integer"),
         ("[run]\nconverged_candidates = -1\n", "run.converged_candidates must be an integer >= 0"),
+        ("[map_elites]\nscreen_half_dt = 1\n", "map_elites.screen_half_dt must be true or false"),
         ("[ga]\ncrossover_rate = 2\n", "ga.crossover_rate must be a probability in"),
         ("not toml at all [", "is not valid TOML"),
         ('[optimizer]\nkind = "pso"\n', "optimizer.kind must be one of ga, cmaes, sep-cmaes, "

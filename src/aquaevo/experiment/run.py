@@ -131,6 +131,7 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
              f"ray: {len(evaluator.pool.actors)} actors on {evaluator.pool.where}")
     log(f"backend {where}; threads {evaluator.threads}; genome of {evaluator.genome_size} "
         f"genes; {evaluator.nstep} physics steps an episode")
+    screen = half_dt_screen(settings, opt, threads)
     bar = Progress(generations, len(history), progress, label)
     state_bytes = 0
     eval_time = total_time = 0.0
@@ -158,9 +159,13 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
                     if isinstance(err, RayLost):
                         raise ClusterLost(message) from None
                     raise RunError(message) from None
+                told = result.fitness
+                if screen is not None:
+                    told, screened = screen(population, result.fitness)
+                    evaluations += screened
                 t2 = time.perf_counter()
                 before = opt.best_fitness
-                opt.tell(result.fitness)
+                opt.tell(told)
                 evaluations += result.episodes
                 row = history_row(g, result.fitness, elapsed + (t2 - t0), evaluations)
                 hist.write(csv_line(row))
@@ -191,6 +196,9 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
         raise
     bar.close()
     overhead = 1 - eval_time / total_time if total_time else 0.0
+    if screen is not None:
+        log(f"screen at dt/2: {screen.checked} genomes that would enter the archive re-simulated, "
+            f"{screen.rejected} kept out (over 3 %)")
     if getattr(evaluator, "refused", 0):
         log(f"{evaluator.refused} bodies could not be built (each scored inf); "
             f"{evaluator.compiled} were")
@@ -204,6 +212,41 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             "convergence": convergence, "warning": warning,
             "replaced": None if record is None else record["replaced"],
             "elite_fitness": None if record is None else record["elite"]["fitness_told"]}
+
+
+def half_dt_screen(settings, opt, threads):
+    """The run's HalfDtScreen (``map_elites.screen_half_dt``), or None."""
+    if settings.optimizer.kind != "map-elites" or not settings.map_elites.screen_half_dt:
+        return None
+    return HalfDtScreen(settings, opt, threads)
+
+
+class HalfDtScreen:
+    """``screen(genomes, fitness) -> (told, episodes)``: the fitness to tell the archive, in
+    which a genome that would enter it (``would_enter``) and whose fitness at dt/2 changes by
+    more than the convergence criterion's tolerance is +inf (kept out, ranked last by its
+    emitter), and the dt/2 episodes simulated. Counts what it did in ``checked`` and
+    ``rejected``."""
+
+    def __init__(self, settings, opt, threads):
+        from aquaevo.measure.convergence import HALF_DT_TOL, refined, relative_change
+
+        self.opt, self.tol, self.change = opt, HALF_DT_TOL, relative_change
+        self.fine, _ = make_evaluator(refined(settings.episode, 2), threads, None)
+        self.checked = self.rejected = 0
+
+    def __call__(self, genomes, fitness):
+        enter = np.flatnonzero(self.opt.would_enter(fitness))
+        told = np.array(fitness, dtype=np.float64)
+        if not len(enter):
+            return told, 0
+        fine = self.fine.evaluate(genomes[enter], reuse=False)
+        out = [i for i, f2 in zip(enter, fine.fitness, strict=True)
+               if self.change(told[i], f2) > self.tol]
+        told[out] = np.inf
+        self.checked += len(enter)
+        self.rejected += len(out)
+        return told, fine.episodes
 
 
 def final_elite(settings, run_dir, log, opt, evaluator, threads):

@@ -61,6 +61,9 @@ class MapElitesSettings:
     mutation_batch: int = 0
     mutation_sigma: float = 1.0  # the body genes' step (a gene's unit: tanh's argument)
     mutation_brain_sigma: float = 0.0  # the brain genes' step; 0: the elite's brain kept
+    # a genome that would enter the archive is first re-simulated at dt/2, and kept out of it
+    # (told as diverged) when its fitness changes by more than the convergence criterion's 3 %
+    screen_half_dt: bool = False
 
     def __post_init__(self) -> None:
         for name in ("population", "emitters"):
@@ -82,6 +85,9 @@ class MapElitesSettings:
                     or v < 0 or (v == 0 and not least):
                 raise ValueError(f"map_elites.{name} must be a number {'>=' if least else '>'} "
                                  f"0, got {v!r}")
+        if not isinstance(self.screen_half_dt, bool):
+            raise ValueError(f"map_elites.screen_half_dt must be true or false, got "
+                             f"{self.screen_half_dt!r}")
         if self.es not in ES:
             raise ValueError(f"map_elites.es must be one of {', '.join(ES)}, got {self.es!r}")
         if self.ranker not in ("2imp", "imp", "obj", "2obj", "rd", "2rd"):
@@ -164,6 +170,17 @@ class MapElites(BestTracker):
         x = np.ascontiguousarray(self.scheduler.ask(), dtype=np.float64)
         self._asked, self._measures = x, np.asarray(self.describe(x), dtype=np.float64)
         return x.copy()
+
+    def would_enter(self, fitness) -> np.ndarray:
+        """(P,) bool: which genomes of the last ask() would improve their cell as the archive
+        stands (an empty cell, or a better fitness than its elite's), given their ``fitness``;
+        a superset of those tell() inserts, since two may aim at one cell."""
+        if self._asked is None:
+            raise RuntimeError("would_enter() without ask()")
+        fitness = check_fitness(fitness, len(self._asked))
+        occupied, data = self.archive.retrieve(self._measures)
+        elite = np.where(occupied, data["objective"], -np.inf)
+        return np.isfinite(fitness) & (-fitness > elite)
 
     def tell(self, fitness) -> None:
         if self._asked is None:
