@@ -467,8 +467,8 @@ def test_the_half_dt_screen_keeps_out_of_the_archive_the_genomes_the_step_flatte
     plain = replace_settings(settings, map_elites={"screen_half_dt": False})
     assert half_dt_screen(plain, opt, 2) is None
     # in a run: the dt/2 episodes count in history.csv's evaluations, run.log says how many
-    from aquaevo.experiment.rundir import read_history
     from aquaevo.experiment.run import evolve
+    from aquaevo.experiment.rundir import read_history
 
     run = replace_settings(settings, run={"generations": 2})
     evolve(run, tmp_path / "r", threads=2, progress=False)
