@@ -254,7 +254,8 @@ def final_elite(settings, run_dir, log, opt, evaluator, threads):
     An elite that fails it is replaced by the best of up to ``run.converged_candidates`` other
     genomes that passes (the last generation's, by their fitness there; map-elites: the
     archive's elites, by theirs), written to elite.npz with that fitness; the outcome is
-    convergence.json. Returns (the reported elite's check, the warning line or None)."""
+    convergence.json. Returns (the reported elite's check, the warning line or None, the record
+    written to convergence.json); (None, the warning, None) when every individual diverged."""
     if opt.best_genome is None:
         warning = ("warning: every individual diverged (scored inf): there is no elite to check "
                    "for timestep convergence")
