@@ -7,10 +7,13 @@ import sys
 import numpy as np
 import pytest
 
+from aquaevo.creature import RayDesign
 from aquaevo.evaluate import record
 from aquaevo.experiment.rundir import load_elite, saved_settings
-from aquaevo.measure.analysis import output_amplitude
+from aquaevo.measure.analysis import analyze, output_amplitude
 from aquaevo.measure.signals import travelling_wave
+from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.tools.gait import random_genomes
 
 from conftest import small_run_config
 
@@ -108,3 +111,22 @@ def test_analyze_cli_contract(tmp_path):
     text = subprocess.run([sys.executable, "-m", "aquaevo.cli", "analyze", tmp_path / "r"],
                           capture_output=True, text=True, check=True).stdout
     assert "wave" in text and "motionless" in text
+
+
+def test_the_passive_rays_wave_is_its_left_fins_two_hinges():
+    """The passive ray has one servo per fin (the flap): its wave is measured on the left fin's
+    flap and sprung bend (the recording's wave_angle, the creature's wave_joints), not on the
+    servos alone; its rear/front activity, which compares two servos, is null."""
+    settings = EpisodeSettings(creature=RayDesign(bend="passive"), task=TaskSettings(steps=240))
+    genome = random_genomes(settings, 1, seed=3)[0]
+    rec = record(genome, settings)
+    assert rec.joint_angle.shape[1] == 2 and rec.wave_angle.shape == (241, 2)
+    model = build_world(settings).model
+    assert model.actuator_trnid[0, 0] == model.joint("j_flap_left").id
+    np.testing.assert_array_equal(rec.wave_angle[:, 0], rec.joint_angle[:, 0])
+    assert np.ptp(rec.wave_angle[:, 1]) > 0.01  # the sprung bend moves, no servo drives it
+    doc = analyze(genome, settings)
+    assert doc["wave"] == travelling_wave(rec.wave_angle, settings.physics.control_dt)
+    assert len(doc["wave"]["amplitude_rad"]) == 2
+    assert doc["rear_to_front_activity"] is None
+    assert doc["fitness"] == rec.fitness

@@ -29,6 +29,7 @@ from aquaevo.measure.convergence import refined
 from aquaevo.measure.signals import travelling_wave
 from aquaevo.physics import PhysicsSettings
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
+from aquaevo.task.world import build_spec
 from aquaevo.tools.gait import random_genomes
 from aquaevo.water import WaterConfig, reference_wrenches
 from aquaevo.water.config import PHYSICAL
@@ -37,11 +38,13 @@ from aquaevo.water.config import PHYSICAL
 # bendings, with pectoral fins that pitch and without a caudal fin
 MIXED = ChainDesign(bending=("lateral", "vertical", "lateral"), pectoral_fin=(0.08, 0.15),
                     caudal_fin=(0.0, 0.0))
+# the ray twice too: its default passive bends (two servos), and its bends driven (four)
+ACTIVE_RAY = RayDesign(bend="active")
 BUILT_IN = [FlatfishDesign(), EelDesign(), FishDesign(), SharkDesign(), RayDesign(), ChainDesign(),
-            MIXED]
-IDS = [c.kind for c in BUILT_IN[:-1]] + ["chain-mixed"]
-NEW = [EelDesign(), FishDesign(), SharkDesign(), RayDesign(), ChainDesign(), MIXED]
-NEW_IDS = ["eel", "fish", "shark", "ray", "chain", "chain-mixed"]
+            MIXED, ACTIVE_RAY]
+IDS = [c.kind for c in BUILT_IN[:-2]] + ["chain-mixed", "ray-active"]
+NEW = [EelDesign(), FishDesign(), SharkDesign(), RayDesign(), ChainDesign(), MIXED, ACTIVE_RAY]
+NEW_IDS = ["eel", "fish", "shark", "ray", "chain", "chain-mixed", "ray-active"]
 
 
 def _head_roll(data, body=1):
@@ -254,6 +257,11 @@ def test_creature_kinds_from_toml(tmp_path):
         creature_from_dict({"kind": "ray", "fin": [0.3, 0.08, 0.3]}, _coerce)
     with pytest.raises(ValueError, match="creature.eye_radius must be at most"):
         creature_from_dict({"kind": "ray", "eye_radius": 0.1}, _coerce)
+    with pytest.raises(ValueError, match='creature.bend must be "active" .* or "passive" .*'
+                                         "got 'sprung'"):
+        creature_from_dict({"kind": "ray", "bend": "sprung"}, _coerce)
+    with pytest.raises(ValueError, match="creature.bend_frequency must be a finite number > 0"):
+        creature_from_dict({"kind": "ray", "bend_frequency": 0}, _coerce)
     with pytest.raises(ValueError, match="unknown config key creature.fins; valid keys for "
                                          "kind fish"):
         creature_from_dict({"kind": "fish", "fins": 2}, _coerce)
@@ -336,12 +344,13 @@ def test_the_sharks_fins_lift_it_up_or_down(water):
 @pytest.mark.parametrize("water", [WaterConfig(), WaterConfig(**PHYSICAL)],
                          ids=["paper", "physical"])
 def test_the_rays_fins_push_with_a_wave_along_their_chord(water):
-    """Both fins flapping +-30 deg at 1 Hz (a positive flap lifts either tip), their rear parts
-    bending +-30 deg a quarter beat behind (a positive bend raises the trailing edge), a wave
+    """The ray with its bends driven (``bend = "active"``, four servos): both fins flapping
+    +-30 deg at 1 Hz (a positive flap lifts either tip), their rear parts bending +-30 deg a
+    quarter beat behind (a positive bend raises the trailing edge), a wave
     from the leading to the trailing edge: the ray swims forward, more than 1 m in 8 s, and the
     analysis's wave measure calls it head_to_tail (flap leading bend by a quarter beat); with
     the wave reversed, backwards; it keeps its heading and roll (the fins mirror each other)."""
-    world = build_world(EpisodeSettings(creature=RayDesign(), water=water), brain=False)
+    world = build_world(EpisodeSettings(creature=ACTIVE_RAY, water=water), brain=False)
     model = world.model
     travel = {}
     for lag in (90, -90):  # the trailing edge's, behind the leading edge's (deg)
@@ -363,3 +372,67 @@ def test_the_rays_fins_push_with_a_wave_along_their_chord(water):
         assert abs(data.qpos[2]) < 0.01
         np.testing.assert_allclose(data.xmat[1].reshape(3, 3)[:, 2], [0, 0, 1], atol=0.01)
     assert travel[90] > 1.0 and travel[-90] < 0
+
+
+def test_the_passive_rays_rear_fin_rings_at_its_natural_frequency():
+    """With ``bend = "passive"`` each fin's rear part hangs on a torsional spring k = I (2 pi f)^2
+    (I its inertia about the hinge, from the box's closed form): held still at the front (the
+    disc welded to the world, the flap locked by a huge armature), out of the water and without
+    gravity, a rear part let go at 5 deg rings at bend_frequency, to the step's accuracy; the
+    spring is the model's, and only the bends have one."""
+    assert RayDesign().bend == "passive" and RayDesign().n_actuators == 2  # the default ray's
+    for frequency in (2.0, 3.0, 5.0):
+        ray = RayDesign(bend="passive", bend_frequency=frequency)
+        spec = build_spec(EpisodeSettings(creature=ray), brain=False, water=False)
+        spec.delete(spec.joint("root"))
+        spec.option.gravity = [0, 0, 0]
+        model = spec.compile()
+        rear = model.body("fin_left_rear").id
+        inertia = model.body_inertia[rear][2] + model.body_mass[rear] * (
+            (1 - ray.fin_split) * ray.fin[0] / 2) ** 2  # (about z, at the hinge)
+        bend = model.joint("j_bend_left").id
+        assert model.jnt_stiffness[bend] == pytest.approx(inertia * (2 * math.pi * frequency) ** 2,
+                                                          rel=1e-9)
+        assert [model.jnt_stiffness[model.joint(f"j_flap_{s}").id] for s in ("left", "right")] \
+            == [0, 0]
+        model.dof_armature[model.jnt_dofadr[model.joint("j_flap_left").id]] = 1e9
+        data = mujoco.MjData(model)
+        data.qpos[model.jnt_qposadr[bend]] = math.radians(5)
+        angle = []
+        for _ in range(round(2.0 / model.opt.timestep)):
+            mujoco.mj_step(model, data)
+            angle.append(data.qpos[model.jnt_qposadr[bend]])
+        angle = np.array(angle)
+        ups = np.flatnonzero((angle[:-1] < 0) & (angle[1:] >= 0))  # upward zero crossings
+        period = (ups[-1] - ups[0]) / (len(ups) - 1) * model.opt.timestep
+        assert 1 / period == pytest.approx(frequency, rel=0.01)
+        assert np.abs(angle).max() == pytest.approx(math.radians(5), rel=0.01)  # undamped
+
+
+@pytest.mark.parametrize("water", [WaterConfig(), WaterConfig(**PHYSICAL)],
+                         ids=["paper", "physical"])
+def test_the_passive_rays_flap_alone_makes_the_wave_and_the_thrust(water):
+    """A flexible fin: both flaps +-30 deg at 2 Hz and no bend command (the passive ray has two
+    servos, the flaps): the sprung rear parts lag the flap (the analysis's wave of the left
+    fin's two hinges is head_to_tail) and the ray swims forward more than 1 m in 8 s, level and
+    straight; the same fins made rigid (a 30 Hz spring) push next to nothing (< 0.2 m)."""
+    travel = {}
+    for frequency in (3.0, 30.0):
+        ray = RayDesign(bend="passive", bend_frequency=frequency)
+        world = build_world(EpisodeSettings(creature=ray, water=water), brain=False)
+        model = world.model
+        assert model.nu == 2 and ray.actuator_names == ["m_flap_left", "m_flap_right"]
+        joints = [model.jnt_qposadr[model.joint(n).id] for n in ray.wave_joints]
+        data, angles = mujoco.MjData(model), []
+        w, amp = 4 * math.pi, math.radians(30)
+        for _ in range(round(8.0 / model.opt.timestep)):
+            data.ctrl[:] = amp * w * math.cos(w * data.time)
+            mujoco.mj_step(model, data)
+            angles.append(data.qpos[joints].copy())
+        travel[frequency] = data.qpos[0]
+        assert abs(data.qpos[2]) < 0.01
+        np.testing.assert_allclose(data.xmat[1].reshape(3, 3)[:, 2], [0, 0, 1], atol=0.01)
+        if frequency == 3.0:
+            wave = travelling_wave(np.array(angles)[len(angles) // 2::2], 2 * model.opt.timestep)
+            assert wave["direction"] == "head_to_tail"
+    assert travel[3.0] > 1.0 and abs(travel[30.0]) < 0.2

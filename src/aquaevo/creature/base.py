@@ -10,6 +10,7 @@ evaluation, the replay, the report and the analysis:
 - ``tip_site``: the site marking the tail tip (for the analysis), or None (then the rear-most
   point of its geoms at rest);
 - ``wave_actuators``: the servos whose joint angles make the body's wave (default: all);
+  ``wave_joints``: the hinges that do, where some have no servo (default None: those servos');
 - ``substeps``: physics steps per control step it needs (None: the run's ``physics.substeps``).
 
 The body length is measured on the compiled model (``rest_length``), the same way for every kind.
@@ -118,6 +119,13 @@ class BodyPlan:
         analysis's ``wave``, slip ratio and rear/front activity): every servo by default (the
         shark: its body's, not its pitching fins; the ray: its left fin's flap and bend)."""
         return self.actuator_names
+
+    @property
+    def wave_joints(self) -> list[str] | None:
+        """The hinges, front first, whose angles make the wave where some of them have no
+        servo (the passive ray: its left fin's flap and its sprung bend); None: the joints of
+        ``wave_actuators``."""
+        return None
 
     @property
     def brain_slots(self) -> tuple[list[int], int] | None:

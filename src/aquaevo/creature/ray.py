@@ -1,16 +1,20 @@
 """``ray``: a mobuliform swimmer. A flat, wide body (a box, its ventral half ballasted) and two
 pectoral fins along its flanks, each a thin plate in two parts: the front part flaps about the
-body's long axis at the fin's root, the rear part bends about the span behind it, so that each fin
-carries a travelling wave along its chord (a flap with a bend that lags it): a heaving plate whose
-rear part meets the water at an incidence, which makes thrust (its trailing edge sheds the water's
-momentum, its faces push at an incidence). A fin hinged along the body axis only would flap and
-push nothing forward but its edge's Knoller-Betz share. It steers with its fins alone: both
-together pitch and heave it, one against the other rolls and turns it. Two eyes on its back at
-the front. Every dimension is justified in docs/swimmers.md.
+body's long axis at the fin's root (a servo each), the rear part bends about the span behind it,
+so that each fin carries a travelling wave along its chord (a flap with a bend that lags it): a
+heaving plate whose rear part meets the water at an incidence, which makes thrust (its trailing
+edge sheds the water's momentum, its faces push at an incidence). A fin hinged along the body axis
+only would flap and push nothing forward but its edge's Knoller-Betz share. The bend is passive
+by default (``bend = "passive"``): a torsional spring, a flexible fin, whose lag the water and
+the flap alone make, as in the rays' own fins; ``bend = "active"`` gives it a servo of its own,
+the round-3 ray of four servos. It steers with its fins alone: both together pitch and heave it,
+one against the other rolls and turns it. Two eyes on its back at the front. Every dimension is
+justified in docs/swimmers.md.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -45,6 +49,12 @@ class RayDesign(BodyPlan):
     fin_split: float = 0.4  # the front part's share of the fin's chord
     flap_range: float = 40.0  # deg, either way, about the body's long axis at the fin's root
     bend_range: float = 40.0  # deg, either way, the rear part about the span behind the front
+    # "passive": no servo, a torsional spring whose stiffness gives the rear part the natural
+    # frequency bend_frequency about its hinge (its own inertia, k = I (2 pi f)^2): a flexible
+    # fin, whose chordwise wave the flap alone drives (docs/swimmers.md, "The ray": the evolved
+    # rays reach the light on more seeds than with "active", a servo on each bend)
+    bend: str = "passive"
+    bend_frequency: float = 3.0  # Hz (bend = "passive" only)
     eye_radius: float = 0.02  # m
     ballast: float = 0.5  # the body's ventral half is (1 + b) x density, its dorsal (1 - b) x
     density: float = WATER_DENSITY  # kg/m^3, mean density of every part
@@ -74,7 +84,11 @@ class RayDesign(BodyPlan):
             if value > 90:
                 raise ValueError(f"creature.{name} must be in (0, 90] degrees, got {value!r}")
             object.__setattr__(self, name, value)
-        for name in ("eye_radius", "density", "motor_time_constant", "motor_torque"):
+        if self.bend not in ("active", "passive"):
+            raise ValueError(f"creature.bend must be \"active\" (a servo on each fin's rear "
+                             f"part) or \"passive\" (a spring), got {self.bend!r}")
+        for name in ("eye_radius", "density", "motor_time_constant", "motor_torque",
+                     "bend_frequency"):
             object.__setattr__(self, name, positive("creature", name, getattr(self, name)))
         if self.eye_radius > 0.15 * self.body[0]:  # the eyes, 0.35 L ahead, stay on the body
             raise ValueError(f"creature.eye_radius must be at most 0.15 x the body's length "
@@ -88,12 +102,30 @@ class RayDesign(BodyPlan):
 
     @property
     def actuator_names(self) -> list[str]:
-        return [f"m_{dof}_{side}" for side, _ in SIDES for dof in ("flap", "bend")]
+        dofs = ("flap", "bend") if self.bend == "active" else ("flap",)
+        return [f"m_{dof}_{side}" for side, _ in SIDES for dof in dofs]
 
     @property
     def wave_actuators(self) -> list[str]:
-        """The left fin's flap, then its bend: the wave along its chord."""
-        return ["m_flap_left", "m_bend_left"]
+        """The left fin's flap, then its bend (where a servo drives it): the wave along its
+        chord."""
+        return ["m_flap_left", "m_bend_left"] if self.bend == "active" else ["m_flap_left"]
+
+    @property
+    def wave_joints(self) -> list[str] | None:
+        """With a passive bend, the left fin's flap and bend hinges (the bend has no servo);
+        None otherwise (the wave servos' joints)."""
+        return None if self.bend == "active" else ["j_flap_left", "j_bend_left"]
+
+    @property
+    def bend_stiffness(self) -> float:
+        """N m/rad: the passive rear part's spring, k = I (2 pi f)^2 with I its inertia about
+        its hinge (a box of the rear chord c and thickness t: m (c^2 / 3 + t^2 / 12))."""
+        chord, thickness, span = self.fin
+        rear = (1 - self.fin_split) * chord
+        mass = self.density * rear * thickness * span
+        inertia = mass * (rear ** 2 / 3 + thickness ** 2 / 12)
+        return inertia * (2 * math.pi * self.bend_frequency) ** 2
 
     @property
     def sensor_names(self) -> list[str]:
@@ -132,7 +164,11 @@ class RayDesign(BodyPlan):
                       spec.compiler.degree)
             add_box(back, f"fin_{side}_rear", (rear, thickness, span), self.density,
                     (0.4, 0.35, 0.3, 1))
-            joints += [f"j_flap_{side}", f"j_bend_{side}"]
+            joints.append(f"j_flap_{side}")
+            if self.bend == "active":
+                joints.append(f"j_bend_{side}")
+            else:
+                spec.joint(f"j_bend_{side}").stiffness = [self.bend_stiffness, 0, 0]
         # the tip: the left fin's outer trailing corner (its largest excursion)
         spec.body("fin_left_rear").add_site(name="tip", pos=[-rear / 2, 0, -span / 2],
                                             size=[0.01, 0, 0])

@@ -44,6 +44,8 @@ class Recording:
     # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
     inputs: np.ndarray | None = None  # (T, n_in): the network's inputs at each control step (as
     # scaled by brain.normalize), in docs/creature.md's order
+    wave_angle: np.ndarray | None = None  # (T, k) rad: the creature's ``wave_joints`` (where it
+    # names them: hinges some of which have no servo), else None (joint_angle holds the wave)
 
     def light_distance(self, light) -> np.ndarray:
         """(T,) m: the mean distance of the sensors to ``light``, at every control step (what
@@ -69,11 +71,14 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     joints = [model.actuator_trnid[i, 0] for i in range(n)]
     qadr = [model.jnt_qposadr[j] for j in joints]
     dadr = [model.jnt_dofadr[j] for j in joints]
+    wave_qadr = None if s.creature.wave_joints is None else [
+        model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+        for j in s.creature.wave_joints]
     sl = state_slices(n, world.layout.n_out)
     T = s.task.steps + 1
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega", "command", "com", "tip",
-                           "positive_work", "outputs", "inputs")}
+                           "positive_work", "outputs", "inputs", "wave_angle")}
     forces = []
     root = bodies[0]
     if s.creature.tip_site is not None:
@@ -99,6 +104,8 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["body_quat"].append(data.xquat[bodies].copy())
         out["sensor_pos"].append(data.site_xpos[list(world.sensor_sites)].copy())
         out["joint_angle"].append(data.qpos[qadr].copy())
+        if wave_qadr is not None:
+            out["wave_angle"].append(data.qpos[wave_qadr].copy())
         out["joint_speed"].append(data.qvel[dadr].copy())
         out["target"].append(st[sl["target"]].copy())
         out["R"].append(st[sl["R"]].copy())
@@ -119,7 +126,8 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
                 mujoco.mj_step(model, data)
     st = data.plugin_state[world.brain_state]
     diverged = bool(st[sl["diverged"]]) or warned(data)
-    return Recording(**{k: np.array(v) for k, v in out.items()},
+    out["wave_angle"] = out["wave_angle"] if wave_qadr is not None else None
+    return Recording(**{k: None if v is None else np.array(v) for k, v in out.items()},
                      fitness=float("inf") if diverged else float(st[sl["fitness"]]),
                      diverged=diverged, body_names=names, mass=float(model.body_subtreemass[root]),
                      water_force=np.array(forces) if water_forces else None)

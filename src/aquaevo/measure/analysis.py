@@ -15,7 +15,8 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
 - ``largest_angle_over_limit``: the largest |joint angle| over its joint's limit, at any control
   step (1.0: at the stop; more: pushed past it, where the soft limit constraint gives way);
 - ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's (of the
-  creature's ``wave_actuators``: the shark's body, the ray's left fin); an
+  creature's ``wave_actuators``: the shark's body, the ray's left fin; null for a wave of one
+  servo, the passive ray's flap); an
   output's amplitude is sqrt(2) x the standard deviation of its servo command (rad/s), which is A
   for a sinusoid of amplitude A;
 - ``wave``: the travelling wave of the joint angles (below).
@@ -83,9 +84,13 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
     creature = settings.creature
     wave_servos = [creature.actuator_names.index(n) for n in creature.wave_actuators]
     front, rear = amp[wave_servos[0]], amp[wave_servos[-1]]  # (along the body's wave)
-    activity = rear / front if front > 0 else math.inf
+    # (a wave of one servo, the passive ray's flap: no rear servo to compare, null)
+    activity = math.nan if len(wave_servos) < 2 else rear / front if front > 0 else math.inf
+    wave_joints = None if creature.wave_joints is None else [
+        mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in creature.wave_joints]
+    wave_angle = rec.joint_angle[:, wave_servos] if rec.wave_angle is None else rec.wave_angle
     swimming = swimming_measures(rec, world.model, light, creature.root,
-                                 settings.physics.control_dt, wave_servos)
+                                 settings.physics.control_dt, wave_servos, wave_joints)
     return {
         "fitness": _finite_or_none(rec.fitness),
         "motionless_fitness": motionless_fitness(settings),
@@ -98,7 +103,7 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "largest_angle_over_limit": _finite_or_none(float(np.max(
             np.abs(rec.joint_angle) / joint_limits(world.model)))),
         "rear_to_front_activity": _finite_or_none(activity),
-        "wave": travelling_wave(rec.joint_angle[:, wave_servos], settings.physics.control_dt),
+        "wave": travelling_wave(wave_angle, settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
         "diverged": rec.diverged,
         "creature": settings.creature.kind,

@@ -54,9 +54,9 @@ def steady_window(rec: Recording, light: np.ndarray, length: float, start_s: flo
     return min(i0, len(rec.time) - 1), i1
 
 
-def _slip(rec: Recording, i0: int, i1: int, dt: float, anchors: np.ndarray, speed: float,
-          wave_servos: list[int]) -> float | None:
-    wave = travelling_wave(rec.joint_angle[i0:i1 + 1, wave_servos], dt, BEAT_BAND)
+def _slip(angles: np.ndarray, i0: int, i1: int, dt: float, anchors: np.ndarray,
+          speed: float) -> float | None:
+    wave = travelling_wave(angles[i0:i1 + 1], dt, BEAT_BAND)
     if wave["direction"] == "none":
         return None
     lags = wave["phase_lag_rad"]
@@ -78,18 +78,27 @@ def _slip(rec: Recording, i0: int, i1: int, dt: float, anchors: np.ndarray, spee
 
 
 def swimming_measures(rec: Recording, model: mujoco.MjModel, light, root: str,
-                      control_dt: float, wave_servos: list[int] | None = None) -> dict:
+                      control_dt: float, wave_servos: list[int] | None = None,
+                      wave_joints: list[int] | None = None) -> dict:
     """The measures of the module docstring (JSON-able: unknown values are null);
     ``wave_servos``: the servos (indices, front first) whose wave the slip is taken from (the
-    creature's ``wave_actuators``; None: all)."""
+    creature's ``wave_actuators``; None: all); where the recording holds ``wave_angle`` (a
+    creature's ``wave_joints``, some without a servo), its columns' hinges ``wave_joints`` (joint
+    ids) instead."""
     wave_servos = list(range(model.nu)) if wave_servos is None else list(wave_servos)
+    if rec.wave_angle is not None:
+        if wave_joints is None or len(wave_joints) != rec.wave_angle.shape[1]:
+            raise ValueError("a recording with wave_angle needs its wave_joints (joint ids)")
+        joints, angles = list(wave_joints), rec.wave_angle
+    else:
+        joints = [model.actuator_trnid[i, 0] for i in wave_servos]
+        angles = rec.joint_angle[:, wave_servos]
     light = np.asarray(light, dtype=float)
     root_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root)
     rest = rest_geometry(model, root_id)
     length = float(rest["length"])
-    # joint rest positions along the body, from the front (m), in actuator order
-    anchors = np.array([rest["front"] - rest["anchors"][model.actuator_trnid[i, 0]]
-                        for i in wave_servos])
+    # the wave's joints' rest positions along the body, from the front (m)
+    anchors = np.array([rest["front"] - rest["anchors"][j] for j in joints])
     i0, i1 = steady_window(rec, light, length)
     out = {"body_length_m": length,
            "steady_window_s": [float(rec.time[i0]), float(rec.time[i1])],
@@ -119,7 +128,7 @@ def swimming_measures(rec: Recording, model: mujoco.MjModel, light, root: str,
     out["beat_frequency_hz"] = frequency
     out["strouhal"] = float(frequency * amplitude / speed)
     out["tail_amplitude_m"] = amplitude
-    out["slip_ratio"] = _slip(rec, i0, i1, control_dt, anchors, speed, wave_servos)
+    out["slip_ratio"] = _slip(angles, i0, i1, control_dt, anchors, speed)
     work = float(rec.positive_work[i1] - rec.positive_work[i0])
     out["cost_of_transport"] = work / (rec.mass * distance)
     return out
