@@ -1,6 +1,7 @@
 """docs/figures/swimmers.png: each body plan's seed-0 elite, seen from above and from the side,
 at four moments of its episode (the camera follows its centre of mass; the light is the yellow
-sphere). Usage: python benchmarks/swimmers_figure.py runs/swimmers [--out docs/figures/...]"""
+sphere). Usage: python benchmarks/swimmers_figure.py runs/swimmers [--out docs/figures/...]
+[--kinds flatfish,eel,fish] (docs/figures/ray.png: ``runs/swimmers-paper --kinds ray``)"""
 
 from __future__ import annotations
 
@@ -51,8 +52,10 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("study", type=Path)
     parser.add_argument("--out", type=Path, default=Path("docs/figures/swimmers.png"))
+    parser.add_argument("--kinds", default="flatfish,eel,fish",
+                        help="comma-separated body plans, one pair of rows each")
     args = parser.parse_args()
-    kinds = ("flatfish", "eel", "fish")
+    kinds = tuple(k for k in args.kinds.split(",") if k)
     fig, axes = plt.subplots(2 * len(kinds), len(STEPS), figsize=(2.6 * len(STEPS),
                                                                   2.0 * 2 * len(kinds)), dpi=90)
     for k, kind in enumerate(kinds):
