@@ -52,6 +52,9 @@ def main() -> None:
           "final (m) | speed (m/s) | angle/limit | rear/front | wave | f (Hz) | lags (rad) | "
           "targets met |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    def _num(x) -> str:  # (null: the measure does not apply, e.g. one wave servo)
+        return "-" if x is None else f"{x:.2f}"
+
     for drag, seed, a, t, _ in rows:
         w = a["wave"]
         lags = ", ".join("-" if v is None else f"{v:+.2f}" for v in w["phase_lag_rad"])
@@ -62,7 +65,7 @@ def main() -> None:
               f"{100 * change4:+.2f} % | "
               f"{a['min_distance_m']:.2f} | {a['final_distance_m']:.2f} | "
               f"{a['speed_to_light_mps']:.3f} | {a['largest_angle_over_limit']:.3f} | "
-              f"{a['rear_to_front_activity']:.2f} | "
+              f"{_num(a['rear_to_front_activity'])} | "
               f"{w['direction']} | {w['frequency_hz']:.2f} | {lags} | {sum(t.values())}/5 |")
     for drag in sorted({r[0] for r in rows}):
         sel = [r for r in rows if r[0] == drag]

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from aquaevo.creature import RayDesign
 from aquaevo.evaluate import record
 from aquaevo.experiment.rundir import load_elite, saved_settings
-from aquaevo.measure.analysis import analyze, output_amplitude
+from aquaevo.measure.analysis import analyze, largest_angle_over_limit, output_amplitude
 from aquaevo.measure.signals import travelling_wave
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
 from aquaevo.tools.gait import random_genomes
@@ -130,3 +131,10 @@ def test_the_passive_rays_wave_is_its_left_fins_two_hinges():
     assert len(doc["wave"]["amplitude_rad"]) == 2
     assert doc["rear_to_front_activity"] is None
     assert doc["fitness"] == rec.fitness
+    # the stops it is measured against: the flaps' and the sprung bends' (40 deg each)
+    assert doc["largest_angle_over_limit"] == pytest.approx(max(
+        np.abs(rec.joint_angle).max(), np.abs(rec.wave_angle).max()) / np.radians(40), rel=1e-12)
+    past = replace(rec, wave_angle=np.full_like(rec.wave_angle, 0.9))  # a bend past its stop
+    wave_joints = [model.joint(n).id for n in settings.creature.wave_joints]
+    assert largest_angle_over_limit(past, model, wave_joints) == pytest.approx(
+        0.9 / np.radians(40), rel=1e-12)

@@ -82,3 +82,37 @@ def test_an_old_run_replays_its_elite_and_analyses_as_before(kind, tmp_path):
                          capture_output=True, text=True)
     assert out.returncode in (0, 1) and "recorded fitness" in out.stdout, out.stderr
     assert (run / "replay.html").stat().st_size > 100_000
+
+
+def test_a_ray_run_from_before_the_passive_bend_loads_as_the_four_servo_ray(tmp_path):
+    """A run directory's config.toml holds every key of its time: a ray run from before
+    ``creature.bend`` has none, and is the four-servo ray it was (its elite's genome fits, its
+    fitness replays bit for bit, it resumes as a run of the active ray does); a user's config
+    without the key gets today's default, the passive ray; another kind gets no such key."""
+    from aquaevo.creature import RayDesign
+    from aquaevo.experiment.settings import Settings, load_settings, replace_settings
+
+    base = replace_settings(Settings(creature=RayDesign(bend="active")),
+                            ga={"population": 6, "elite": 2, "parents": 2, "random": 1},
+                            task={"steps": 60}, run={"generations": 3})
+    evolve(base, tmp_path / "whole", threads=2, progress=False)
+    evolve(replace_settings(base, run={"generations": 2}), tmp_path / "old", threads=2,
+           progress=False)
+    config = tmp_path / "old" / "config.toml"
+    text = re.sub(r"(?m)^bend(_frequency)? = .*\n", "", config.read_text())
+    assert "bend = " not in text and "bend_range = " in text
+    config.write_text(text.replace("generations = 2", "generations = 3"))
+    settings = saved_settings(tmp_path / "old")
+    assert settings.creature == RayDesign(bend="active")
+    genome, info = load_elite(tmp_path / "old", settings.episode.layout.size)
+    assert record(genome, settings.episode).fitness == info["fitness"]
+    evolve(None, tmp_path / "old", resume=True, threads=2, progress=False)
+    np.testing.assert_array_equal(np.delete(read_history(tmp_path / "old"), 5, axis=1),
+                                  np.delete(read_history(tmp_path / "whole"), 5, axis=1))
+    user = tmp_path / "user.toml"
+    user.write_text('[creature]\nkind = "ray"\n')
+    assert load_settings(user).creature == RayDesign()  # (the passive ray)
+    eel = tmp_path / "eel.toml"
+    eel.write_text('[creature]\nkind = "eel"\n')
+    assert load_settings(eel, legacy={("creature", "bend", "ray"): "active"}).creature.kind \
+        == "eel"  # (an eel has no bend key: it gets none)

@@ -19,7 +19,12 @@ from aquaevo.creature import (
     creature_from_dict,
     creature_named,
 )
-from aquaevo.creature.base import rest_geometry, servo_mode_rate, servo_stability
+from aquaevo.creature.base import (
+    rest_geometry,
+    servo_mode_rate,
+    servo_stability,
+    spring_mode_rate,
+)
 from aquaevo.creature.mjcf import geom_volume
 from aquaevo.evaluate import Evaluator, evaluate_serial, record
 from aquaevo.experiment.run import evolve
@@ -229,6 +234,15 @@ def test_servo_stability_is_measured_and_warned():
     implicit = build_world(EpisodeSettings(creature=stiff, physics=PhysicsSettings(
         integrator="implicitfast"))).model
     assert servo_stability(implicit) is None
+    # a joint spring rings undamped: the passive ray's, too stiff for its step, is warned of
+    # (its mode, sqrt(k / I) with every other freedom free, grows as bend_frequency)
+    rates = [spring_mode_rate(build_world(EpisodeSettings(
+        creature=RayDesign(bend_frequency=f))).model) for f in (3.0, 100.0)]
+    assert rates[1] == pytest.approx(rates[0] * 100 / 3, rel=1e-9)
+    assert rates[0] > 2 * math.pi * 3.0  # (free, the rear part rings faster than held)
+    sprung = build_world(EpisodeSettings(creature=RayDesign(bend_frequency=100.0))).model
+    assert "lower creature.bend_frequency" in servo_stability(sprung)
+    assert spring_mode_rate(build_world(EpisodeSettings(creature=ACTIVE_RAY)).model) == 0
 
 
 def test_creature_kinds_from_toml(tmp_path):

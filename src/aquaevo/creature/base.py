@@ -343,16 +343,42 @@ def servo_mode_rate(model: mujoco.MjModel) -> float:
     return float(np.linalg.eigvals(inv[np.ix_(dofs, dofs)] * kv[None, :]).real.max())
 
 
+def spring_mode_rate(model: mujoco.MjModel) -> float:
+    """rad/s: the fastest joint spring's angular frequency at rest, sqrt(k_j / I_j) with
+    I_j = 1 / (M^-1)_jj (every other degree of freedom free: the fastest the spring can ring,
+    e.g. the passive ray's sprung fins); 0 for a model without joint springs."""
+    sprung = [j for j in range(model.njnt) if model.jnt_stiffness[j] > 0
+              and model.jnt_type[j] in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                        int(mujoco.mjtJoint.mjJNT_SLIDE))]
+    if not sprung:
+        return 0.0
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    inv = np.linalg.inv(full)
+    return float(max(math.sqrt(model.jnt_stiffness[j] * inv[model.jnt_dofadr[j],
+                                                            model.jnt_dofadr[j]])
+                     for j in sprung))
+
+
 def servo_stability(model: mujoco.MjModel) -> str | None:
-    """A ``warning:`` line when the servos' fastest mode is beyond the stability of the model's
-    explicit integrator at its timestep (RK4: rate x dt > 2.785; Euler: > 2), else None.
-    Implicit integrators treat the servos' damping implicitly: no bound."""
+    """A ``warning:`` line when the servos' fastest mode, or the joint springs' (an undamped
+    oscillation), is beyond the stability of the model's explicit integrator at its timestep
+    (RK4: rate x dt > 2.785; Euler: > 2), else None. Implicit integrators treat the servos'
+    damping implicitly: no bound."""
     bound = EXPLICIT_BOUND.get(int(model.opt.integrator))
-    if bound is None or model.nu == 0:
+    if bound is None:
         return None
-    x = servo_mode_rate(model) * model.opt.timestep
-    if x <= bound:
-        return None
-    return (f"warning: the servos' fastest coupled mode is {x / model.opt.timestep:.0f} /s, "
-            f"x dt = {x:.2f} beyond the integrator's stability ({bound}): the simulation will "
-            "be unstable; raise creature.motor_time_constant or creature.substeps")
+    x = servo_mode_rate(model) * model.opt.timestep if model.nu else 0.0
+    if x > bound:
+        return (f"warning: the servos' fastest coupled mode is {x / model.opt.timestep:.0f} /s, "
+                f"x dt = {x:.2f} beyond the integrator's stability ({bound}): the simulation "
+                "will be unstable; raise creature.motor_time_constant or creature.substeps")
+    x = spring_mode_rate(model) * model.opt.timestep
+    if x > bound:
+        return (f"warning: the joint springs' fastest mode is {x / model.opt.timestep:.0f} "
+                f"rad/s, x dt = {x:.2f} beyond the integrator's stability ({bound}): the "
+                "simulation will be unstable; lower creature.bend_frequency or raise "
+                "creature.substeps")
+    return None

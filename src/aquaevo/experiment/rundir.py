@@ -202,7 +202,8 @@ def read_history(run_dir: Path) -> np.ndarray:
 
 # keys added after runs were already made, with the value that reproduces those runs: a run's
 # config.toml holds every key of its time, so a key it lacks takes the behaviour before the key
-LEGACY_VALUES = {("brain", "limit_brake"): 0.0}
+# (the ray's bend: its rear fins had servos until the passive bend became the default)
+LEGACY_VALUES = {("brain", "limit_brake"): 0.0, ("creature", "bend", "ray"): "active"}
 
 
 def saved_settings(run_dir: Path) -> Settings:

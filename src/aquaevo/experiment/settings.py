@@ -175,7 +175,9 @@ def settings_from_dict(doc: dict, *, base_dir: Path | None = None) -> Settings:
 
 def load_settings(path: str | Path, *, legacy: dict | None = None) -> Settings:
     """Settings of a TOML file; ``legacy`` maps (section, key) to the value a key takes when a
-    file that has that section lacks it (a run directory's config written before the key)."""
+    file that has that section lacks it (a run directory's config written before the key), or
+    (section, key, kind) to the value it takes there only where the section's ``kind`` is that
+    one (a creature's key: another kind has no such key)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -185,9 +187,10 @@ def load_settings(path: str | Path, *, legacy: dict | None = None) -> Settings:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"config file {path} is not valid TOML: {err}") from None
-    for (section, key), value in (legacy or {}).items():
-        if isinstance(doc.get(section), dict) and key not in doc[section]:
-            doc[section][key] = value
+    for (section, key, *kind), value in (legacy or {}).items():
+        part = doc.get(section)
+        if isinstance(part, dict) and key not in part and (not kind or part.get("kind") == kind[0]):
+            part[key] = value
     try:
         return settings_from_dict(doc, base_dir=path.parent)
     except ValueError as err:

@@ -13,7 +13,8 @@ Every measure re-simulates the elite with the evaluation's model (``aquaevo.eval
   physics timestep; ``timestep_converged``: both within 3 % of ``fitness`` (the convergence
   criterion of ``aquaevo.measure.convergence``: a real gait survives a finer timestep);
 - ``largest_angle_over_limit``: the largest |joint angle| over its joint's limit, at any control
-  step (1.0: at the stop; more: pushed past it, where the soft limit constraint gives way);
+  step, over the servos' joints and the wave's sprung ones (the passive ray's bends) (1.0: at the
+  stop; more: pushed past it, where the soft limit constraint gives way);
 - ``rear_to_front_activity``: the rear actuator's output amplitude over the front one's (of the
   creature's ``wave_actuators``: the shark's body, the ray's left fin; null for a wave of one
   servo, the passive ray's flap); an
@@ -67,6 +68,17 @@ def joint_limits(model: mujoco.MjModel) -> np.ndarray:
     return np.array(out)
 
 
+def largest_angle_over_limit(rec, model: mujoco.MjModel, wave_joints: list[int] | None) -> float:
+    """The largest |angle| / limit over the servos' joints and, where the recording holds them,
+    the wave's joints without a servo (the passive ray's sprung bends), at any control step."""
+    ratio = float(np.max(np.abs(rec.joint_angle) / joint_limits(model)))
+    if rec.wave_angle is not None:
+        limits = np.array([np.max(np.abs(model.jnt_range[j])) if model.jnt_limited[j] else np.inf
+                           for j in wave_joints])
+        ratio = max(ratio, float(np.max(np.abs(rec.wave_angle) / limits)))
+    return ratio
+
+
 def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
@@ -100,8 +112,8 @@ def analyze(genome: np.ndarray, settings: EpisodeSettings) -> dict:
         "fitness_half_dt": _finite_or_none(conv["fitness_half_dt"]),
         "fitness_quarter_dt": _finite_or_none(conv["fitness_quarter_dt"]),
         "timestep_converged": conv["passed"],
-        "largest_angle_over_limit": _finite_or_none(float(np.max(
-            np.abs(rec.joint_angle) / joint_limits(world.model)))),
+        "largest_angle_over_limit": _finite_or_none(largest_angle_over_limit(
+            rec, world.model, wave_joints)),
         "rear_to_front_activity": _finite_or_none(activity),
         "wave": travelling_wave(wave_angle, settings.physics.control_dt),
         "output_amplitude_rad_s": [float(a) for a in amp],
