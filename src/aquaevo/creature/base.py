@@ -328,16 +328,21 @@ EXPLICIT_BOUND = {int(mujoco.mjtIntegrator.mjINT_EULER): 2.0,
                   int(mujoco.mjtIntegrator.mjINT_RK4): 2.785}
 
 
+def _inverse_mass_at_rest(model: mujoco.MjModel) -> np.ndarray:
+    """(nv, nv): the inverse of the joint-space mass matrix at the model's rest pose."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return np.linalg.inv(full)
+
+
 def servo_mode_rate(model: mujoco.MjModel) -> float:
     """1/s: the fastest coupled mode of the velocity servos at rest, the largest eigenvalue of
     (M^-1)_JJ diag(kv) over the actuated joints J (every other degree of freedom free). Each
     servo alone answers at kv_j (M^-1)_jj = 1 / tau; coupled through the chain the fastest
     mode is faster (2.1 / tau for the flatfish, 2.7 / tau for the eel)."""
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, full)
-    inv = np.linalg.inv(full)
+    inv = _inverse_mass_at_rest(model)
     dofs = [model.jnt_dofadr[model.actuator_trnid[i, 0]] for i in range(model.nu)]
     kv = model.actuator_gainprm[:model.nu, 0]
     return float(np.linalg.eigvals(inv[np.ix_(dofs, dofs)] * kv[None, :]).real.max())
@@ -352,11 +357,7 @@ def spring_mode_rate(model: mujoco.MjModel) -> float:
                                         int(mujoco.mjtJoint.mjJNT_SLIDE))]
     if not sprung:
         return 0.0
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, full)
-    inv = np.linalg.inv(full)
+    inv = _inverse_mass_at_rest(model)
     return float(max(math.sqrt(model.jnt_stiffness[j] * inv[model.jnt_dofadr[j],
                                                             model.jnt_dofadr[j]])
                      for j in sprung))

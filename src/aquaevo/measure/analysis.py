@@ -59,13 +59,15 @@ def motionless_fitness(settings: EpisodeSettings) -> float:
     return total
 
 
+def _limits(model: mujoco.MjModel, joints) -> np.ndarray:
+    """rad: each joint's limit, the larger side (inf where the joint is free)."""
+    return np.array([np.max(np.abs(model.jnt_range[j])) if model.jnt_limited[j] else np.inf
+                     for j in joints])
+
+
 def joint_limits(model: mujoco.MjModel) -> np.ndarray:
     """(n_act,) rad: each servo's joint limit, the larger side (inf where the joint is free)."""
-    out = []
-    for i in range(model.nu):
-        j = model.actuator_trnid[i, 0]
-        out.append(np.max(np.abs(model.jnt_range[j])) if model.jnt_limited[j] else np.inf)
-    return np.array(out)
+    return _limits(model, [model.actuator_trnid[i, 0] for i in range(model.nu)])
 
 
 def largest_angle_over_limit(rec, model: mujoco.MjModel, wave_joints: list[int] | None) -> float:
@@ -73,9 +75,7 @@ def largest_angle_over_limit(rec, model: mujoco.MjModel, wave_joints: list[int] 
     the wave's joints without a servo (the passive ray's sprung bends), at any control step."""
     ratio = float(np.max(np.abs(rec.joint_angle) / joint_limits(model)))
     if rec.wave_angle is not None:
-        limits = np.array([np.max(np.abs(model.jnt_range[j])) if model.jnt_limited[j] else np.inf
-                           for j in wave_joints])
-        ratio = max(ratio, float(np.max(np.abs(rec.wave_angle) / limits)))
+        ratio = max(ratio, float(np.max(np.abs(rec.wave_angle) / _limits(model, wave_joints))))
     return ratio
 
 
