@@ -94,6 +94,9 @@ def test_the_fins_are_where_they_belong():
     ({"pectoral_fin": (0.5, 0.1)}, "creature.pectoral_fin's chord .* must fit on the head"),
     ({"volume": -1.0}, "creature.volume must be a finite number > 0"),
     ({"motor_torque_per_area": 0.0}, "creature.motor_torque_per_area must be a finite number"),
+    ({"joint_spring": (0.0, 2.0)}, r"creature.joint_spring must list 3 numbers >= 0"),
+    ({"joint_spring": (0.0, -2.0, 0.0)}, r"creature.joint_spring must list 3 numbers >= 0"),
+    ({"joint_spring": (1.0, 2.0, 3.0)}, "a body without a servo cannot swim"),
 ])
 def test_a_body_that_cannot_be_built_is_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -217,3 +220,70 @@ def test_a_body_whose_parts_overlap_at_rest_is_refused():
 
     with pytest.raises(ValueError, match="the head and the segments\\[0\\] overlap at rest"):
         Overlapping()
+
+
+def test_a_passive_joint_is_a_spring_of_its_frequency_and_has_no_servo():
+    """joint_spring f > 0: the hinge has no servo and a spring k = I (2 pi f)^2, I its inertia
+    at rest with the rest free; so the body's spring mode rate is 2 pi f, and, servos off and
+    no water, the joint rings freely at f (measured from its zero crossings)."""
+    from aquaevo.creature.base import spring_mode_rate
+
+    chain = ChainDesign(joint_spring=(0.0, 2.5, 0.0), bending=("lateral", "vertical", "lateral"),
+                        pectoral_fin=(0.08, 0.15), padded_brain=True)
+    assert chain.actuator_names == ["m1", "m3", "m_fin_left", "m_fin_right"]
+    assert chain.wave_actuators == ["m1", "m3"] and chain.wave_joints == ["j1", "j2", "j3"]
+    assert chain.brain_slots == ([0, 2, 8, 9], 10)
+    model = model_of(chain)
+    assert model.nu == 4 and [model.actuator_trnid[i, 0] for i in range(2)] == [1, 3]
+    assert model.jnt_stiffness[2] > 0 and model.jnt_stiffness[[0, 1, 3, 4, 5]].tolist() == [0] * 5
+    assert spring_mode_rate(model) == pytest.approx(2 * math.pi * 2.5, rel=1e-9)
+    spec = mujoco.MjSpec()  # no water, no gravity, servos off: every joint free
+    chain.build(spec, (0.0, 0.0, 0.0))
+    spec.option.gravity = [0, 0, 0]
+    spec.option.timestep = 1e-4
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    dry = spec.compile()
+    dry.actuator_gainprm[:] = 0
+    dry.actuator_biasprm[:] = 0
+    data = mujoco.MjData(dry)
+    data.qpos[dry.jnt_qposadr[2]] = 0.01
+    angle = []
+    for _ in range(12_000):  # 1.2 s: 3 periods
+        mujoco.mj_step(dry, data)
+        angle.append(data.qpos[dry.jnt_qposadr[2]])
+    angle = np.array(angle)
+    up = np.flatnonzero((angle[:-1] < 0) & (angle[1:] >= 0))
+    assert len(up) >= 2
+    assert 1 / (np.diff(up).mean() * 1e-4) == pytest.approx(2.5, rel=0.01)
+
+
+def test_the_body_genome_with_springs_chooses_each_joints_servo_or_spring():
+    """passive_joints: 16 more genes, after the 50 of a chain with a servo on every joint,
+    which decode to the same body but its springs; a spring's frequency within its bounds; a
+    body left without a servo is refused (ValueError: scored worst, counted)."""
+    from aquaevo.creature.chain import ChainGenome
+
+    plain = ChainGenome(ChainDesign(), volume=0.005)
+    sprung = ChainGenome(ChainDesign(passive_joints=True, spring_frequency_bounds=(1.5, 4.0)),
+                         volume=0.005)
+    assert (plain.size, sprung.size) == (50, 66)
+    rng = np.random.default_rng(5)
+    passive = []
+    for genes in rng.normal(size=(60, 66)):
+        genes[48] = -5.0  # no pectoral fins: a body may then have no servo
+        try:
+            body = sprung.decode(genes)
+        except ValueError as err:
+            assert "without a servo cannot swim" in str(err)
+            assert all(g > 0 for g in genes[50:50 + 2 * len(plain.decode(genes[:50]).segments):2])
+            continue
+        same = plain.decode(genes[:50])
+        assert replace(body, joint_spring=(), passive_joints=False,
+                       spring_frequency_bounds=same.spring_frequency_bounds) == same
+        n = len(body.segments)
+        assert body.passive == [g > 0 for g in genes[50:50 + 2 * n:2]]
+        assert all(f == 0 or 1.5 <= f <= 4.0 for f in body.joint_spring)
+        passive.append(sum(body.passive))
+    assert min(passive) == 0 and max(passive) >= 2
+    with pytest.raises(ValueError, match="must be 66 finite numbers"):
+        sprung.decode(np.zeros(50))

@@ -115,6 +115,7 @@ def aquaevo(*args, cwd=None):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # its last run is on Ray (pyproject.toml, addopts)
 def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(tmp_path):
     cfg = tmp_path / "coevo.toml"
     cfg.write_text('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n'
@@ -216,13 +217,16 @@ def test_an_exported_body_is_an_mjcf_creature_of_the_same_body(tmp_path):
     from aquaevo.creature.export import export_creature
 
     episode, _ = SETTINGS.body_of(genomes(1, seed=7)[0])
-    chain = replace(episode.creature, padded_brain=False)
+    n = len(episode.creature.segments)  # its last joint a spring (joint_spring), the rest servos
+    chain = replace(episode.creature, padded_brain=False, joint_spring=(0.0,) * (n - 1) + (2.5,))
     path = export_creature(chain, tmp_path / "body.xml", start=episode.task.start)
     mine = build_world(replace(episode, creature=chain))
     theirs = build_world(replace(episode, creature=MjcfCreature(path=str(path), keep_gains=True)))
     a, b = mine.model, theirs.model
     np.testing.assert_allclose(b.body_mass, a.body_mass, rtol=2e-5)
     np.testing.assert_allclose(b.jnt_range, a.jnt_range, rtol=2e-5)
+    np.testing.assert_allclose(b.jnt_stiffness, a.jnt_stiffness, rtol=2e-5)
+    assert a.jnt_stiffness[n] > 0 and a.nu == b.nu == len(chain.actuator_names)
     np.testing.assert_allclose(b.actuator_gainprm[:, 0], a.actuator_gainprm[:, 0], rtol=2e-5)
     np.testing.assert_allclose(b.actuator_forcerange, a.actuator_forcerange, rtol=2e-5)
     brain = np.random.default_rng(3).normal(size=mine.layout.size) * 0.5

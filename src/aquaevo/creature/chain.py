@@ -30,6 +30,7 @@ from aquaevo.creature.base import (
     add_servos,
     check_ballast,
     check_substeps,
+    effective_inertias,
     positive,
 )
 
@@ -57,6 +58,12 @@ class ChainDesign(SegmentChain):
     # per joint (one in front of each segment): "lateral" (bends sideways) or "vertical"
     bending: tuple[str, ...] = ("lateral", "lateral", "lateral")
     joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit either way
+    # per joint, front first: 0, a servo drives it; f > 0, a passive hinge (no servo) on a
+    # torsional spring k = I (2 pi f)^2 of natural frequency f, I = 1 / (M^-1)_jj the hinge's
+    # inertia at rest with every other degree of freedom free, in the water the body swims in
+    # (its added mass included where the water has it: the servos' rule), so that the spring's
+    # rate 2 pi f is bounded by construction; empty: a servo on every joint
+    joint_spring: tuple[float, ...] = ()
     # a plate fixed behind the last segment: (length along x, height along y), m; (0, 0): none
     caudal_fin: tuple[float, float] = (0.10, 0.24)
     fin_thickness: float = 0.01  # m, of every fin plate
@@ -99,6 +106,11 @@ class ChainDesign(SegmentChain):
     # plates, their planform alike, to it); unset: none (the default chain's fins are 7 %; an
     # evolved body without it put 53 % of its volume in its fins: docs/coevolution.md)
     fin_share_max: float | None = None
+    # true: the body genome also chooses each joint's servo or spring (ChainGenome: 16 more
+    # genes, a spring's presence and its frequency within spring_frequency_bounds, Hz); false:
+    # a servo on every joint, and the genome of 50 genes
+    passive_joints: bool = False
+    spring_frequency_bounds: tuple[float, float] = (1.0, 6.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", _lengths("head", self.head, 3))
@@ -120,6 +132,15 @@ class ChainDesign(SegmentChain):
             raise ValueError(f"creature.joint_range must list {n} limits in (0, 90] degrees "
                              f"(one per joint), got {self.joint_range!r}")
         object.__setattr__(self, "joint_range", tuple(float(v) for v in ranges))
+        springs = tuple(self.joint_spring) if isinstance(self.joint_spring, list | tuple) \
+            else None
+        if springs is None or len(springs) not in (0, n) or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                and v >= 0 for v in springs):
+            raise ValueError(f"creature.joint_spring must list {n} numbers >= 0 (one per joint: "
+                             f"0 for a servo, else the passive hinge's spring frequency in Hz), "
+                             f"or be empty (a servo on every joint), got {self.joint_spring!r}")
+        object.__setattr__(self, "joint_spring", tuple(float(v) for v in springs))
         for name in ("caudal_fin", "pectoral_fin"):
             v = tuple(getattr(self, name)) if isinstance(getattr(self, name), list | tuple) \
                 else ()
@@ -137,9 +158,10 @@ class ChainDesign(SegmentChain):
                              f"{self.pectoral_range!r}")
         object.__setattr__(self, "ballast", check_ballast(self.ballast))
         check_substeps(self.substeps)
-        if not isinstance(self.padded_brain, bool):
-            raise ValueError(f"creature.padded_brain must be true or false, got "
-                             f"{self.padded_brain!r}")
+        for name in ("padded_brain", "passive_joints"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"creature.{name} must be true or false, got "
+                                 f"{getattr(self, name)!r}")
         self._check_bounds()
         if self.fin_share_max is not None:
             v = self.fin_share_max
@@ -176,6 +198,8 @@ class ChainDesign(SegmentChain):
             object.__setattr__(self, name, pair(name, getattr(self, name)))
         object.__setattr__(self, "joint_range_bounds",
                            pair("joint_range_bounds", self.joint_range_bounds, 90))
+        object.__setattr__(self, "spring_frequency_bounds",
+                           pair("spring_frequency_bounds", self.spring_frequency_bounds))
         for name in ("caudal_fin_bounds", "pectoral_fin_bounds"):
             v = getattr(self, name)
             if not isinstance(v, list | tuple) or len(v) != 2:
@@ -208,6 +232,10 @@ class ChainDesign(SegmentChain):
             if abs(ex - fx) < chord / 2 + self.eye_radius and gap < 0:
                 raise ValueError("creature.pectoral_fin passes through the eyes: a thinner fin "
                                  "or a taller head")
+        if not self.actuator_names:
+            raise ValueError("creature: every joint is a spring (joint_spring) and there are no "
+                             "pectoral fins: a body without a servo cannot swim; give a joint a "
+                             "servo (joint_spring 0)")
         self._check_no_overlap()
 
     def parts_at_rest(self) -> list[tuple[str, str, tuple, tuple]]:
@@ -318,29 +346,42 @@ class ChainDesign(SegmentChain):
         return super().body_names + fins
 
     @property
+    def passive(self) -> list[bool]:
+        """Per joint, front first: whether it is a passive hinge on a spring (no servo)."""
+        return [f > 0 for f in self.joint_spring] or [False] * len(self.segments)
+
+    @property
     def actuator_names(self) -> list[str]:
         fins = [f"m_fin_{side}" for side, _ in SIDES] if self.has_pectoral else []
-        return super().actuator_names + fins
+        return self.wave_actuators + fins
 
     @property
     def wave_actuators(self) -> list[str]:
-        """The body's hinges (the pectoral fins' pitch is no part of its wave)."""
-        return super().actuator_names
+        """The body's hinges' servos (the pectoral fins' pitch is no part of its wave; a
+        passive hinge has none)."""
+        return [f"m{i}" for i, p in enumerate(self.passive, start=1) if not p]
+
+    @property
+    def wave_joints(self) -> list[str] | None:
+        """With a passive hinge, every body hinge (some without a servo); None otherwise."""
+        return [f"j{i}" for i in range(1, len(self.segments) + 1)] if any(self.passive) \
+            else None
 
     @property
     def brain_slots(self) -> tuple[list[int], int] | None:
         if not self.padded_brain:
             return None
-        joints = list(range(len(self.segments)))
+        joints = [i for i, p in enumerate(self.passive) if not p]
         fins = [MAX_SEGMENTS, MAX_SEGMENTS + 1] if self.has_pectoral else []
         return joints + fins, MAX_SEGMENTS + 2
 
     @property
     def torques(self) -> list[float]:
-        """N m: each servo's limit, the body's hinges front first, then the pectoral fins."""
+        """N m: each servo's limit, the body's hinges front first (those with a servo), then
+        the pectoral fins."""
         boxes = [self.head, *self.segments]
         out = [self.motor_torque_per_area * min(a[1] * a[2], b[1] * b[2])
-               for a, b in zip(boxes[:-1], boxes[1:], strict=True)]
+               for a, b, p in zip(boxes[:-1], boxes[1:], self.passive, strict=True) if not p]
         if self.has_pectoral:
             out += [self.motor_torque_per_area * self.pectoral_fin[0] * self.fin_thickness] * 2
         return out
@@ -376,7 +417,7 @@ class ChainDesign(SegmentChain):
                     (0.35, 0.45, 0.6, 1), pos=(rear - fin_len / 2, 0, 0))
             rear -= fin_len
         parent.add_site(name="tip", pos=[rear, 0, 0], size=[0.01, 0, 0])
-        joints = [f"j{i}" for i in range(1, n + 1)]
+        joints = [f"j{i}" for i, p in enumerate(self.passive, start=1) if not p]
         if self.has_pectoral:
             chord, span = self.pectoral_fin
             fx, fy = self.pectoral_position
@@ -387,6 +428,12 @@ class ChainDesign(SegmentChain):
                 add_box(fin, f"fin_{side}", (chord, self.fin_thickness, span), self.density,
                         (0.35, 0.45, 0.6, 1))
                 joints.append(f"j_fin_{side}")
+        springs = [(f"j{i}", f) for i, f in enumerate(self.joint_spring, start=1) if f > 0]
+        if springs:  # k = I (2 pi f)^2, I the hinge's inertia at rest with the rest free
+            # (the whole body built: the fins' inertia counts)
+            inertias = effective_inertias(spec, [j for j, _ in springs])
+            for (joint, f), inertia in zip(springs, inertias, strict=True):
+                spec.joint(joint).stiffness = [inertia * (2 * math.pi * f) ** 2, 0, 0]
         add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
                    torque=self.torques)
 
@@ -406,25 +453,28 @@ class ChainGenome:
     segments; the head's length, height and width; per segment (8, the unused ones ignored) its
     three; per joint (8) its bending (lateral below one half, vertical above) and its range; the
     caudal fin's presence (above one half) and two sizes; the pectoral fins' presence and two
-    sizes. The eyes, the fin plates' thickness and the pectoral chord follow the head (the eyes'
-    radius at most a quarter of its height and a tenth of its length, the plates at most a
-    quarter of its height thick, the chord at most its length), so that every decoded body can
-    be built; one that still cannot raises ValueError, which the evaluation scores worst and
-    counts."""
+    sizes; with the template's ``passive_joints``, 16 more after them: per joint (8) a spring
+    instead of its servo (above one half) and the spring's frequency. The eyes, the fin plates'
+    thickness and the pectoral chord follow the head (the eyes' radius at most a quarter of its
+    height and a tenth of its length, the plates at most a quarter of its height thick, the
+    chord at most its length), so that every decoded body can be built; one that still cannot
+    (with springs: a body with no servo at all) raises ValueError, which the evaluation scores
+    worst and counts."""
 
     template: ChainDesign
     volume: float
 
     N_GENES: ClassVar[int] = 1 + 3 + 3 * MAX_SEGMENTS + 2 * MAX_SEGMENTS + 3 + 3
+    SPRING_GENES: ClassVar[int] = 2 * MAX_SEGMENTS
 
     @property
     def size(self) -> int:
-        return self.N_GENES
+        return self.N_GENES + (self.SPRING_GENES if self.template.passive_joints else 0)
 
     def decode(self, genes) -> ChainDesign:
         genes = [float(g) for g in genes]
-        if len(genes) != self.N_GENES or not all(math.isfinite(g) for g in genes):
-            raise ValueError(f"a chain's body genes must be {self.N_GENES} finite numbers, got "
+        if len(genes) != self.size or not all(math.isfinite(g) for g in genes):
+            raise ValueError(f"a chain's body genes must be {self.size} finite numbers, got "
                              f"{len(genes)}")
         t = self.template
         it = iter(genes)
@@ -444,6 +494,9 @@ class ChainGenome:
         caudal_fin = (value(t.caudal_fin_bounds[0]), value(t.caudal_fin_bounds[1]))
         pectoral = _unit(next(it)) > 0.5
         pectoral_fin = (value(t.pectoral_fin_bounds[0]), value(t.pectoral_fin_bounds[1]))
+        springs = [(_unit(next(it)) > 0.5, value(t.spring_frequency_bounds))
+                   for _ in range(MAX_SEGMENTS)] if t.passive_joints else []
+        joint_spring = tuple(f if p else 0.0 for p, f in springs[:n])
         # parts that must fit on the head follow it: the eyes within it, the pectoral chord
         # along its flank, the fin plates thinner than a quarter of it
         eye = min(t.eye_radius, 0.25 * head[1], 0.1 * head[0])
@@ -454,7 +507,7 @@ class ChainGenome:
             return replace(
                 t, head=head, segments=tuple(boxes[:n]), eye_radius=eye,
                 fin_thickness=thickness, bending=tuple(b for b, _ in joints[:n]),
-                joint_range=tuple(r for _, r in joints[:n]),
+                joint_range=tuple(r for _, r in joints[:n]), joint_spring=joint_spring,
                 caudal_fin=tuple(k * v for v in caudal_fin) if caudal else (0.0, 0.0),
                 pectoral_fin=tuple(k * v for v in pectoral_fin) if pectoral else (0.0, 0.0),
                 volume=self.volume, padded_brain=True)
