@@ -200,13 +200,15 @@ def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:
 
 
 def add_servos(spec: mujoco.MjSpec, joints: list[str], names: list[str], *,
-               time_constant: float, torque) -> None:
+               time_constant: float, torque, inertias: list[float] | None = None) -> None:
     """Velocity servos on ``joints`` with the project's servo rule: kv_j = I_j / tau, so that
     every servo answers with the same time constant tau (docs/creature.md), torque-limited
-    (``torque``: one limit for all, N m, or one per joint)."""
+    (``torque``: one limit for all, N m, or one per joint); ``inertias``: the joints' I_j when
+    the caller has them (``effective_inertias`` of this spec), else computed here."""
     torques = [torque] * len(joints) if isinstance(torque, int | float) else list(torque)
-    for joint, name, inertia, torque in zip(joints, names, effective_inertias(spec, joints),
-                                            torques, strict=True):
+    if inertias is None:
+        inertias = effective_inertias(spec, joints)
+    for joint, name, inertia, torque in zip(joints, names, inertias, torques, strict=True):
         act = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_velocity(kv=inertia / time_constant)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE

@@ -429,13 +429,15 @@ class ChainDesign(SegmentChain):
                         (0.35, 0.45, 0.6, 1))
                 joints.append(f"j_fin_{side}")
         springs = [(f"j{i}", f) for i, f in enumerate(self.joint_spring, start=1) if f > 0]
-        if springs:  # k = I (2 pi f)^2, I the hinge's inertia at rest with the rest free
-            # (the whole body built: the fins' inertia counts)
-            inertias = effective_inertias(spec, [j for j, _ in springs])
-            for (joint, f), inertia in zip(springs, inertias, strict=True):
+        inertias = None
+        if springs:  # k = I (2 pi f)^2, I the hinge's inertia at rest with the rest free (the
+            # whole body built: the fins' inertia counts); one probe for the servos' too
+            found = effective_inertias(spec, joints + [j for j, _ in springs])
+            inertias = found[:len(joints)]
+            for (joint, f), inertia in zip(springs, found[len(joints):], strict=True):
                 spec.joint(joint).stiffness = [inertia * (2 * math.pi * f) ** 2, 0, 0]
         add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
-                   torque=self.torques)
+                   torque=self.torques, inertias=inertias)
 
 
 def _unit(g: float) -> float:
