@@ -91,7 +91,7 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
                 **descriptor_values(e.creature),
                 "closest_m": closest(e, b), "segments": len(e.creature.segments),
                 "bending": list(e.creature.bending), "caudal": e.creature.has_caudal,
-                "pectoral": e.creature.has_pectoral}
+                "pectoral": e.creature.has_pectoral, "springs": list(e.creature.joint_spring)}
         if cell["closest_m"] <= REACHED_M:  # a reported plan: the criterion at dt/2 and dt/4
             c = timestep_convergence(b, e)
             cell.update(half_dt_pct=100 * c["change_half_dt"],
@@ -125,6 +125,8 @@ def measure(run: Path, fish_dir: Path | None) -> dict:
             "slip_ratio": doc["slip_ratio"], "fish_fitness": fish,
             "segments": len(body.segments), "bending": list(body.bending),
             "caudal": body.has_caudal, "pectoral": body.has_pectoral,
+            "springs": list(body.joint_spring),
+            "largest_angle_over_limit": doc["largest_angle_over_limit"],
             "length_m": body.length, "fineness": descriptors(body)[0],
             "bending_share": descriptors(body)[1],
             "best_converged": best_converged,
@@ -143,6 +145,13 @@ def reaching(c: dict) -> bool:
 def plan(c: dict) -> tuple:
     """A body plan, sizes aside: the segments' number and bendings and the fins."""
     return (c["segments"], tuple(c["bending"]), c["caudal"], c["pectoral"])
+
+
+def bendings(m: dict) -> str:
+    """Each joint's bending, front first (l, v), a sprung one (joint_spring) marked ~."""
+    springs = m.get("springs") or [0.0] * len(m["bending"])
+    return "/".join(b[0] + ("~" if f > 0 else "") for b, f in zip(m["bending"], springs,
+                                                                strict=True))
 
 
 def fmt(v, f=".2f"):
@@ -164,7 +173,7 @@ def table(results: list[dict]) -> str:
         conv = "none" if bc is None else (
             f"{bc['fitness']:.1f} at {bc['cell'][0]},{bc['cell'][1]} "
             f"({bc['half_dt_pct']:.2f}, {bc['quarter_dt_pct']:.2f})")
-        body = (f"{m['segments']} segments ({'/'.join(b[0] for b in m['bending'])})"
+        body = (f"{m['segments']} segments ({bendings(m)})"
                 + (", caudal" if m["caudal"] else "") + (", pectorals" if m["pectoral"] else "")
                 + f", {m['length_m']:.2f} m")
         out.append(f"| {m['seed']} | {m['fitness']:.1f} | {fmt(m['half_dt_pct'], '+.2f')} | "
