@@ -138,3 +138,20 @@ def test_the_passive_rays_wave_is_its_left_fins_two_hinges():
     wave_joints = [model.joint(n).id for n in settings.creature.wave_joints]
     assert largest_angle_over_limit(past, model, wave_joints) == pytest.approx(
         0.9 / np.radians(40), rel=1e-12)
+
+
+def test_a_chain_with_a_sprung_joint_measures_its_wave_on_every_body_hinge():
+    """A chain whose middle joint is a spring (joint_spring): its wave is measured on its three
+    body hinges (wave_angle), the sprung one included, which the water moves without a servo."""
+    from aquaevo.creature import ChainDesign
+
+    chain = ChainDesign(joint_spring=(0.0, 3.0, 0.0))
+    settings = EpisodeSettings(creature=chain, task=TaskSettings(steps=240))
+    genome = random_genomes(settings, 1, seed=4)[0]
+    rec = record(genome, settings)
+    assert rec.joint_angle.shape[1] == 2 and rec.wave_angle.shape == (241, 3)
+    np.testing.assert_array_equal(rec.wave_angle[:, [0, 2]], rec.joint_angle)
+    assert np.ptp(rec.wave_angle[:, 1]) > 0.01  # the spring moves, no servo drives it
+    doc = analyze(genome, settings)
+    assert doc["wave"] == travelling_wave(rec.wave_angle, settings.physics.control_dt)
+    assert len(doc["wave"]["amplitude_rad"]) == 3 and doc["fitness"] == rec.fitness
