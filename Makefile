@@ -34,9 +34,12 @@ run: setup
 	  $(BIN)/aquaevo report $$out && \
 	  echo "open $$out/report.html (and $$out/replay.html) in a browser"
 
+# the suite in two passes (pyproject.toml, markers): all but Ray's tests on two workers, then
+# Ray's alone
 test: setup
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 -m "not ray"
+	$(BIN)/python -m pytest -m ray
 
 bench: setup
 	$(BIN)/python benchmarks/water_cost.py

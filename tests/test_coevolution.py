@@ -115,7 +115,7 @@ def aquaevo(*args, cwd=None):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("ray")  # its last run is on Ray (pyproject.toml, addopts)
+@pytest.mark.ray  # its last run is on Ray (pyproject.toml, markers)
 def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(tmp_path):
     cfg = tmp_path / "coevo.toml"
     cfg.write_text('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n'

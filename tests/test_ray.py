@@ -18,6 +18,8 @@ import pytest
 from conftest import SMALL_RUN, history_columns
 
 pytest.importorskip("ray")
+# `make test` runs these alone, after the rest (pyproject.toml, markers)
+pytestmark = pytest.mark.ray
 
 SMALL = SMALL_RUN
 ENV = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
