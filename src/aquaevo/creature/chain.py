@@ -428,16 +428,14 @@ class ChainDesign(SegmentChain):
                 add_box(fin, f"fin_{side}", (chord, self.fin_thickness, span), self.density,
                         (0.35, 0.45, 0.6, 1))
                 joints.append(f"j_fin_{side}")
+        # one probe of the whole body (the fins' inertia counts) for the servos' gains and the
+        # springs: k = I (2 pi f)^2, I the hinge's inertia at rest with the rest free
         springs = [(f"j{i}", f) for i, f in enumerate(self.joint_spring, start=1) if f > 0]
-        inertias = None
-        if springs:  # k = I (2 pi f)^2, I the hinge's inertia at rest with the rest free (the
-            # whole body built: the fins' inertia counts); one probe for the servos' too
-            found = effective_inertias(spec, joints + [j for j, _ in springs])
-            inertias = found[:len(joints)]
-            for (joint, f), inertia in zip(springs, found[len(joints):], strict=True):
-                spec.joint(joint).stiffness = [inertia * (2 * math.pi * f) ** 2, 0, 0]
+        inertias = effective_inertias(spec, joints + [j for j, _ in springs])
+        for (joint, f), inertia in zip(springs, inertias[len(joints):], strict=True):
+            spec.joint(joint).stiffness = [inertia * (2 * math.pi * f) ** 2, 0, 0]
         add_servos(spec, joints, self.actuator_names, time_constant=self.motor_time_constant,
-                   torque=self.torques, inertias=inertias)
+                   torque=self.torques, inertias=inertias[:len(joints)])
 
 
 def _unit(g: float) -> float:
