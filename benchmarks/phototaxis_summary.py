@@ -85,8 +85,11 @@ def measure(run: Path, n_steering: int) -> dict:
             pitch.append(pitching(rec, r["position"]))
             inputs.append(rec.inputs)
     brain = episode.brain
+    cpg = episode.layout.kind == "cpg"  # no network: its steering gains are genes
     drive = sensor_drive(genome, episode.layout, np.concatenate(inputs), brain.r_max,
-                         brain.omega_max) if inputs else None
+                         brain.omega_max) if inputs and not cpg else None
+    gene = {k: np.atleast_1d(v).tolist() for k, v in episode.layout.unpack(genome).items()} \
+        if cpg else None
     eyes = 7 * episode.creature.n_actuators
 
     def median(key, of=steer):
@@ -125,6 +128,7 @@ def measure(run: Path, n_steering: int) -> dict:
         "actuators": list(episode.creature.actuator_names),
         "drive": None if drive is None
         else {name: drive[:, eyes + j].tolist() for name, j in EYE_INPUTS.items()},
+        "cpg": gene,  # the steering CPG's genes per servo (A, B, Ky, Kp, phi) and g
         "lights": lights,
         "start": list(start), "paths": paths,
         "by_azimuth": success_by(doc["lights"], start, "azimuth"),

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 PLUGIN_NAME = "aquaevo.brain"
+BRAIN_KINDS = ("network", "cpg")
 
 
 @dataclass(frozen=True)
@@ -36,8 +37,21 @@ class BrainConfig:
     # must hold an angle (a shark's pectoral planes); () (default): every servo an oscillator
     position_servos: tuple[str, ...] = ()
     position_time: float = 0.1
+    # "network": the paper's network (above); "cpg": no network, a central pattern generator with
+    # a steering law drives every servo as a position servo (docs/creature.md, "The steering
+    # CPG"): target_i = limit_i tanh((A + Ka u) sin(phase + phi) + B + Ky u + Kp v), u the light's
+    # bearing over pi, v its elevation over pi/2, one frequency for all
+    kind: str = "network"
 
     def __post_init__(self) -> None:
+        if self.kind not in BRAIN_KINDS:
+            raise ValueError(f"brain.kind must be one of {', '.join(BRAIN_KINDS)}, got "
+                             f"{self.kind!r}")
+        if self.kind == "cpg" and (self.hidden is not None or self.biases or
+                                   self.position_servos):
+            raise ValueError("brain.kind = 'cpg' has no network and drives every servo as a "
+                             "position servo: it takes none of brain.hidden, brain.biases, "
+                             "brain.position_servos")
         v = self.limit_brake
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
             raise ValueError(f"brain.limit_brake must be a finite number of seconds >= 0 (0: off), "
@@ -75,6 +89,8 @@ class BrainConfig:
         """The genome of a network for ``n_actuators`` servos, or, with ``n_slots``, for that
         many servo slots (a body with fewer servos leaves some empty: the plugin's ``slots``)."""
         n = n_slots or n_actuators
+        if self.kind == "cpg":
+            return GenomeLayout(2, 0, 2 * n, n, False, "cpg")
         n_in = 7 * n + 4 * n_sensors
         return GenomeLayout(n_in, self.hidden or 2 * n_in, 2 * n, n, self.biases)
 
@@ -106,6 +122,9 @@ class BrainConfig:
         if position:  # (the position servos' actuator indices)
             cfg["position"] = " ".join(str(int(i)) for i in position)
             cfg["position_time"] = repr(self.position_time)
+        if self.kind == "cpg":
+            cfg["cpg"] = "1"
+            cfg["position_time"] = repr(self.position_time)
         return cfg
 
 
@@ -114,6 +133,7 @@ class GenomeLayout:
     """Where each parameter sits in the flat genome: ``[W1, b1?, W2, b2?, phi]``.
 
     W1 is (n_in, n_hidden) and W2 (n_hidden, n_out), row-major: ``hidden = tanh(x @ W1 + b1)``.
+    ``kind = "cpg"`` (no network): ``[A, B, Ky, Kp, Ka (n_act each), g, phi (n_act)]``.
     """
 
     n_in: int
@@ -121,9 +141,12 @@ class GenomeLayout:
     n_out: int
     n_act: int
     biases: bool
+    kind: str = "network"
 
     @property
     def size(self) -> int:
+        if self.kind == "cpg":
+            return 6 * self.n_act + 1
         extra = self.n_hidden + self.n_out if self.biases else 0
         return self.n_in * self.n_hidden + self.n_hidden * self.n_out + self.n_act + extra
 
@@ -134,6 +157,11 @@ class GenomeLayout:
             raise ValueError(f"a genome must be a flat vector of {self.size} floats, got shape "
                              f"{genome.shape}")
         i = 0
+        if self.kind == "cpg":
+            n = self.n_act
+            return {"A": genome[:n], "B": genome[n:2 * n], "Ky": genome[2 * n:3 * n],
+                    "Kp": genome[3 * n:4 * n], "Ka": genome[4 * n:5 * n], "g": genome[5 * n],
+                    "phi": genome[5 * n + 1:]}
 
         def take(n, shape=None):
             nonlocal i

@@ -22,6 +22,17 @@
 // and actuator i uses slot slots[i]; an empty slot's inputs are 0 and its outputs unused. So
 // bodies with different numbers of servos share one genome (co-evolution); the defaults (N =
 // the model's actuators, actuator i in slot i) are the same network, bit for bit.
+// With the config key `cpg` = 1 there is no network: a central pattern generator with a steering
+// law (docs/creature.md, "The steering CPG") drives every servo as a position servo. Its inputs
+// are the light's bearing u = alpha / pi in [-1, 1] (alpha = atan2(d_z, d_x), d the light from
+// the eyes' mean in the head's frame) and its elevation v = atan2(d_y, |d_xz|) / (pi / 2), and
+//   target_i = L_i tanh(z_i),  z_i = a_s sin(phase + phi_s) + B_s + Ky_s u + Kp_s v  (s: slot)
+//   a_s = A_s + Ka_s u (the wave's amplitude, steered too)
+//   feed-forward speed f_i = L_i (1 - tanh^2 z_i) a_s Omega cos(phase + phi_s), within +-r_max
+//   Omega = omega_max (tanh(g) + 1) / 2, one frequency for all;  phase += Omega * control_dt
+// and at every physics step command_i = f_i + (target_i - q_i) / position_time (then the guard),
+// L_i the joint's limit. Genome: [A, B, Ky, Kp, Ka (nslot each), g, phi (nslot)];
+// "out" holds (tanh z_i, f_i) per slot and "x" (u, v).
 // With the config key `external` = 1 the network is outside (a Gymnasium agent's policy): userdata
 // holds [out (n_out, the network's outputs in [-1, 1], interleaved R, Omega per actuator), phi
 // (n_act)], and everything else (inputs, mapping, oscillators, guard, fitness) is the same code.
@@ -67,12 +78,13 @@ enum {
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
   "normalize", "limit_brake", "light_body", "external", "slots", "nslot", "position",
-  "position_time",
+  "position_time", "cpg",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
 
 typedef struct {
   int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize, external;
+  int cpg;                      // 1: the steering CPG instead of the network (header)
   int nslot;                    // the network's actuator slots (>= nact; default nact)
   int slot[AB_MAX_ACT];         // each actuator's slot (default: its index)
   int position[AB_MAX_ACT];     // 1: a position servo (its angle set by the network)
@@ -263,13 +275,29 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
       mju_error("%s: config key 'position_time' must be > 0 with position servos", AB_NAME);
     }
   }
-  c->nin = 7 * c->nslot + 4 * c->nsensor;
+  c->cpg = ab_integer(m, instance, "cpg", 0, 0, 1);
+  c->nin = c->cpg ? 2 : 7 * c->nslot + 4 * c->nsensor;
   c->nout = 2 * c->nslot;
   c->nhidden = ab_integer(m, instance, "hidden", 2 * c->nin, 1, AB_MAX_HIDDEN);
   c->external = ab_integer(m, instance, "external", 0, 0, 1);
-  c->nparam = c->external ? c->nout + c->nslot
-                          : c->nin * c->nhidden + c->nhidden * c->nout + c->nslot +
-                                (c->biases ? c->nhidden + c->nout : 0);
+  if (c->cpg && (c->external || ab_str(m, instance, "position"))) {
+    mju_error("%s: config key 'cpg' drives every servo itself: it takes neither 'external' nor "
+              "'position'", AB_NAME);
+  }
+  if (c->cpg && !(c->position_time > 0)) {
+    mju_error("%s: config key 'position_time' must be > 0 with 'cpg'", AB_NAME);
+  }
+  for (int i = 0; c->cpg && with_actuators && i < c->nact; i++) {
+    if (!c->act_limited[i] || !(c->angle_limit[i] > 0)) {
+      const char* name = mj_id2name(m, mjOBJ_ACTUATOR, i);
+      mju_error("%s: with 'cpg' every servo's joint needs a range (limited); actuator '%s' has "
+                "none", AB_NAME, name ? name : "(unnamed)");
+    }
+  }
+  c->nparam = c->cpg        ? 6 * c->nslot + 1
+              : c->external ? c->nout + c->nslot
+                            : c->nin * c->nhidden + c->nhidden * c->nout + c->nslot +
+                                  (c->biases ? c->nhidden + c->nout : 0);
   if (with_actuators && m->nuserdata < c->nparam) {
     mju_error("%s: the genome needs %d userdata slots (nuserdata), the model has %d", AB_NAME,
               c->nparam, (int)m->nuserdata);
@@ -364,6 +392,58 @@ static void ab_network(const abConfig* c, const mjtNum* genome, const mjtNum* x,
   for (int k = 0; k < no; k++) out[k] = tanh(o[k]);
 }
 
+// the steering CPG's inputs: the light's bearing over pi and its elevation over pi/2, seen from
+// the eyes' mean in the frame of the first eye's body (the head)
+static void ab_cpg_inputs(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* x) {
+  mjtNum eye[3] = {0, 0, 0}, dir[3], loc[3];
+  for (int j = 0; j < c->nsensor; j++) {
+    for (int a = 0; a < 3; a++) eye[a] += d->site_xpos[3 * c->sensor_site[j] + a] / c->nsensor;
+  }
+  const mjtNum* light = ab_light(c, d);
+  for (int a = 0; a < 3; a++) dir[a] = light[a] - eye[a];
+  mju_mulMatTVec3(loc, d->xmat + 9 * m->site_bodyid[c->sensor_site[0]], dir);
+  x[0] = atan2(loc[2], loc[0]) / mjPI;
+  x[1] = atan2(loc[1], sqrt(loc[0] * loc[0] + loc[2] * loc[2])) / (0.5 * mjPI);
+}
+
+// the steering CPG's control step (header): targets, feed-forward speeds, the next phase
+static void ab_cpg_step(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* st,
+                        mjtNum dt) {
+  const int n = c->nact, ns = c->nslot;
+  const mjtNum* g = d->userdata;
+  const mjtNum* A = g;
+  const mjtNum* B = g + ns;
+  const mjtNum* Ky = g + 2 * ns;
+  const mjtNum* Kp = g + 3 * ns;
+  const mjtNum* Ka = g + 4 * ns;
+  const mjtNum* phi = g + 5 * ns + 1;
+  mjtNum* phase = st + S_PHASE;
+  mjtNum* phase_p = phase + n;
+  mjtNum* R = phase + 2 * n;
+  mjtNum* Omega = R + n;
+  mjtNum* target = Omega + n;
+  mjtNum* out = target + n + 1;
+  mjtNum* x = out + c->nout;
+  ab_cpg_inputs(c, m, d, x);
+  const mjtNum w = c->omega_max * 0.5 * (tanh(g[5 * ns]) + 1);
+  memset(out, 0, c->nout * sizeof(mjtNum));
+  for (int i = 0; i < n; i++) {
+    const int s = c->slot[i];
+    const mjtNum p = phase[i] + phi[s];
+    const mjtNum a = A[s] + Ka[s] * x[0];
+    const mjtNum t = tanh(a * sin(p) + B[s] + Ky[s] * x[0] + Kp[s] * x[1]);
+    mjtNum f = c->angle_limit[i] * (1 - t * t) * a * w * cos(p);
+    if (f > c->r_max) f = c->r_max;
+    if (f < -c->r_max) f = -c->r_max;
+    out[2 * s] = t;
+    out[2 * s + 1] = f;
+    R[i] = a;
+    Omega[i] = w;
+    target[i] = c->angle_limit[i] * t;
+    phase_p[i] = phase[i] + w * dt;
+  }
+}
+
 static int ab_state_ok(const abConfig* c, const mjModel* m, const mjData* d) {
   for (int i = 0; i < m->nq; i++) {
     if (!isfinite(d->qpos[i])) return 0;
@@ -404,6 +484,11 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
       R[i] = Omega[i] = target[i] = 0;
       phase_p[i] = phase[i];
     }
+    if (c->cpg) memset(target + n + 1, 0, c->nout * sizeof(mjtNum));  // no feed-forward
+    return;
+  }
+  if (c->cpg) {
+    ab_cpg_step(c, m, d, st, dt);
     return;
   }
   mjtNum* out = target + n + 1;
@@ -436,12 +521,16 @@ static void ab_control_step(const abConfig* c, const mjModel* m, mjData* d, mjtN
 // gait. A continuous (Lipschitz) function of the joint angle, evaluated inside the continuous
 // dynamics, so that it converges as the timestep shrinks. limit_brake = 0: the paper's literal
 // servo, the target as it is.
+// With the CPG every servo is a position servo with its feed-forward speed (out's odd entries).
 static void ab_servo_commands(const abConfig* c, const mjData* d, const mjtNum* target,
                               mjtNum* ctrl) {
+  const mjtNum* out = target + c->nact + 1;
   for (int i = 0; i < c->nact; i++) {
     mjtNum q = d->qpos[c->act_qpos[i]];
     // a position servo: the speed that closes on its angle with time constant position_time
-    mjtNum u = c->position[i] ? (target[i] - q) / c->position_time : target[i];
+    mjtNum u = c->cpg           ? out[2 * c->slot[i] + 1] + (target[i] - q) / c->position_time
+               : c->position[i] ? (target[i] - q) / c->position_time
+                                : target[i];
     if (c->limit_brake > 0 && c->act_limited[i] && isfinite(q)) {  // a diverged state: as it is
       mjtNum up = (c->act_range[2 * i + 1] - q) / c->limit_brake;
       mjtNum down = (c->act_range[2 * i] - q) / c->limit_brake;

@@ -93,15 +93,31 @@ def network_inputs_reference(
     return np.array(x)
 
 
+def cpg_inputs_reference(model: mujoco.MjModel, data: mujoco.MjData, sensors: list[int],
+                        light: np.ndarray) -> np.ndarray:
+    """The steering CPG's inputs (u, v): the light's bearing over pi and its elevation over
+    pi / 2, seen from the eyes' mean in the frame of the first eye's body."""
+    eye = np.mean([data.site_xpos[s] for s in sensors], axis=0)
+    body = model.site_bodyid[sensors[0]]
+    d = data.xmat[body].reshape(3, 3).T @ (np.asarray(light) - eye)
+    return np.array([np.arctan2(d[2], d[0]) / np.pi,
+                     np.arctan2(d[1], np.hypot(d[0], d[2])) / (np.pi / 2)])
+
+
 def servo_commands_reference(model: mujoco.MjModel, data: mujoco.MjData, target: np.ndarray,
-                             config: BrainConfig, position=()) -> np.ndarray:
+                             config: BrainConfig, position=(), feedforward=None) -> np.ndarray:
     """The servos' commands (nu,) rad/s at the current physics step: the control step's targets
-    (a position servo's, among ``position``: (its angle - the joint's) / position_time), each
-    limited towards its joint's limit to (distance to the limit) / ``config.limit_brake``."""
+    (a position servo's, among ``position``: (its angle - the joint's) / position_time; with the
+    CPG's ``feedforward`` speeds (nu,) every servo is one, that speed added), each limited towards
+    its joint's limit to (distance to the limit) / ``config.limit_brake``."""
     command = np.array(target, dtype=float)
+    if feedforward is not None:
+        position = range(model.nu)
     for i in position:
         q = data.qpos[model.jnt_qposadr[model.actuator_trnid[i, 0]]]
         command[i] = (target[i] - q) / config.position_time
+        if feedforward is not None:
+            command[i] += feedforward[i]
     if config.limit_brake <= 0:
         return command
     for i in range(model.nu):
@@ -124,7 +140,11 @@ def control_step_reference(
 ) -> dict[str, np.ndarray]:
     """One control step from the current state and oscillator ``phase`` (n_act,): the network's
     outputs, R, Omega (rad/s), the target joint speeds (rad/s) and the next phase (with
-    ``slots``, each servo's from its slot)."""
+    ``slots``, each servo's from its slot; the CPG's: its outputs (tanh z, feed-forward speed)
+    per slot)."""
+    if layout.kind == "cpg":
+        return _cpg_step_reference(model, data, genome, config, layout, phase, sensors, light,
+                                   control_dt, slots)
     p = layout.unpack(genome)
     x = network_inputs_reference(model, data, p["phi"], sensors, light, config, slots)
     hidden = np.tanh(x @ p["W1"] + p["b1"])
@@ -144,3 +164,21 @@ def control_step_reference(
         "inputs": x, "outputs": out, "R": R, "Omega": Omega,
         "target": target, "phase_next": phase_next,
     }
+
+
+def _cpg_step_reference(model, data, genome, config, layout, phase, sensors, light, control_dt,
+                        slots):
+    p = layout.unpack(genome)
+    x = cpg_inputs_reference(model, data, sensors, light)
+    where = np.arange(model.nu) if slots is None else np.asarray(slots[0])
+    limit = np.array([np.max(np.abs(model.jnt_range[model.actuator_trnid[i, 0]]))
+                      for i in range(model.nu)])
+    A = p["A"][where] + p["Ka"][where] * x[0]
+    z = phase + p["phi"][where]
+    t = np.tanh(A * np.sin(z) + p["B"][where] + p["Ky"][where] * x[0] + p["Kp"][where] * x[1])
+    w = config.omega_max * 0.5 * (np.tanh(p["g"]) + 1)
+    ff = np.clip(limit * (1 - t * t) * A * w * np.cos(z), -config.r_max, config.r_max)
+    out = np.zeros(layout.n_out)
+    out[2 * where], out[2 * where + 1] = t, ff
+    return {"inputs": x, "outputs": out, "R": A.copy(), "Omega": np.full(model.nu, w),
+            "target": limit * t, "feedforward": ff, "phase_next": phase + w * control_dt}

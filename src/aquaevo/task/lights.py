@@ -79,7 +79,10 @@ class TrainingLights:
 def motionless_genome(layout: GenomeLayout) -> np.ndarray:
     """Every R output saturated at exactly -1 (R = 0): one hidden unit takes the first phase
     input (phi_0 / pi = 0.5) times 100, tanh(50) = 1.0 exactly, and every R output takes it
-    times -100, tanh(-100) = -1.0 exactly."""
+    times -100, tanh(-100) = -1.0 exactly. The steering CPG's: every gene 0, so that each servo
+    holds its joint at 0 (no amplitude, no offset, no steering), where it rests."""
+    if layout.kind == "cpg":
+        return np.zeros(layout.size)
     n = layout.n_act
     w1 = np.zeros((layout.n_in, layout.n_hidden))
     w2 = np.zeros((layout.n_hidden, layout.n_out))

@@ -194,6 +194,9 @@ def build_spec(settings: EpisodeSettings, *, brain: bool = True, water: bool = T
     ``water=False`` leaves the creature in vacuum (for benchmarks); ``external``: the network's
     outputs come from userdata (a Gymnasium agent's actions; aquaevo.gym), the rest of the brain
     as it is."""
+    if external and brain and settings.brain.kind != "network":
+        raise ValueError(f"brain.kind = {settings.brain.kind!r} has no network whose outputs a "
+                         f"Gymnasium agent could set: use brain.kind = 'network'")
     spec = settings.creature.base_spec()
     spec.modelname = f"aquaevo_{settings.creature.kind}"
     spec.option.gravity = [0.0, -GRAVITY, 0.0]
