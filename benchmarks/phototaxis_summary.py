@@ -90,6 +90,8 @@ def measure(run: Path, n_steering: int) -> dict:
                          brain.omega_max) if inputs and not cpg else None
     gene = {k: np.atleast_1d(v).tolist() for k, v in episode.layout.unpack(genome).items()} \
         if cpg else None
+    if cpg:
+        gene["frequency_hz"] = brain.omega_max * 0.5 * (np.tanh(gene["g"][0]) + 1) / (2 * np.pi)
     eyes = 7 * episode.creature.n_actuators
 
     def median(key, of=steer):
@@ -206,6 +208,17 @@ def tables(groups: dict[str, list[dict]]) -> str:
                                    zip(m["actuators"], m["pitch_bend_gain_rad"], strict=True))
                        + " | " + drive("sin b (left eye)") + " | " + drive("sin b (right eye)")
                        + " |")
+    cpg = [m for group in groups.values() for m in group if m.get("cpg")]
+    if cpg:  # the steering CPG's genes: its gains are read off the genome
+        out += ["", "| run | servo | A (beat) | Ka (beat per u) | B (bend) | Ky (bend per u) | "
+                "Kp (bend per v) | phi (rad) | frequency (Hz) |", "|" + "---|" * 9]
+        for m in cpg:
+            g = m["cpg"]
+            hz = g["frequency_hz"]
+            for i, name in enumerate(m["actuators"]):
+                out.append(f"| {Path(m['run']).name} | {name} | {g['A'][i]:+.2f} | "
+                           f"{g['Ka'][i]:+.2f} | {g['B'][i]:+.2f} | {g['Ky'][i]:+.2f} | "
+                           f"{g['Kp'][i]:+.2f} | {g['phi'][i]:+.2f} | {hz:.2f} |")
     return "\n".join(out)
 
 
