@@ -9,7 +9,7 @@ import pytest
 
 from aquaevo.brain import BrainConfig, control_step_reference
 from aquaevo.brain.reference import cpg_inputs_reference, servo_commands_reference, state_slices
-from aquaevo.creature import SharkDesign
+from aquaevo.creature import ChainDesign, SharkDesign
 from aquaevo.evaluate import evaluate, record
 from aquaevo.task import EpisodeSettings, TaskSettings, build_world
 from aquaevo.task.lights import motionless_genome
@@ -28,13 +28,25 @@ def _random_state(world, rng):
     return model, data
 
 
-@pytest.mark.parametrize("creature", ["shark", "flatfish"])
+def _settings(creature):
+    if creature == "shark":
+        return SHARK
+    if creature == "flatfish":
+        return EpisodeSettings(brain=CPG)
+    # a co-evolved chain's brain: 10 servo slots, its 3 joints in the first, its fins in the last
+    chain = ChainDesign(padded_brain=True, pectoral_fin=(0.08, 0.15),
+                        bending=("lateral", "vertical", "lateral"))
+    return EpisodeSettings(creature=chain, brain=CPG)
+
+
+@pytest.mark.parametrize("creature", ["shark", "flatfish", "chain in slots"])
 def test_cpg_control_step_and_servo_commands_equal_the_twin(rng, creature):
-    settings = SHARK if creature == "shark" else EpisodeSettings(brain=CPG)
+    settings = _settings(creature)
     world = build_world(settings)
     n = settings.creature.n_actuators
-    assert world.layout.size == 6 * n + 1
-    sl = state_slices(n)
+    slots = settings.creature.brain_slots
+    assert world.layout.size == 6 * (slots[1] if slots else n) + 1
+    sl = state_slices(n, world.layout.n_out)
     for _ in range(20):
         model, data = _random_state(world, rng)
         genome = rng.normal(size=world.layout.size)
@@ -45,7 +57,7 @@ def test_cpg_control_step_and_servo_commands_equal_the_twin(rng, creature):
         mujoco.mj_forward(model, data)
         ref = control_step_reference(model, data, genome, CPG, world.layout, phase,
                                      list(world.sensor_sites), world.light,
-                                     settings.physics.control_dt)
+                                     settings.physics.control_dt, slots=slots)
         for key in ("R", "Omega", "target", "phase_next"):
             np.testing.assert_allclose(st[sl[key]], ref[key], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(st[sl["out"]], ref["outputs"], rtol=1e-12, atol=1e-12)
