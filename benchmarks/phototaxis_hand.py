@@ -46,7 +46,7 @@ def main() -> None:
     episode = replace(load_settings(RECIPE).episode, brain=BrainConfig(kind="cpg"))
     lights = LightDistribution.of_task(episode.task).sample(
         np.random.default_rng(held_out_seed(0)), 32, episode.task.start)
-    evaluator = Evaluator(episode)
+    evaluator = Evaluator(episode, threads=1)
     still = evaluator.evaluate_lights(motionless_genome(evaluator.world.layout)[None], lights)[0]
     out = []
     for name, amplitude, ky, kp in CASES:
