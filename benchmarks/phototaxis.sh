@@ -1,22 +1,24 @@
 #!/usr/bin/env bash
-# The phototaxis study of docs/phototaxis.md: the recipe examples/phototaxis.toml, seeds 0-4, as one
+# The phototaxis study of docs/phototaxis.md: the recipe examples/phototaxis.toml, seeds 0-2, as one
 # `aquaevo sweep` (finished runs kept, unfinished ones resumed; each run also gets analysis.json,
-# the convergence check on the task's light); the same recipe with the flatfish (`--creature
-# flatfish`, seed 0) for comparison; then `aquaevo phototaxis --json` of every elite (32 held-out
-# lights, the default held-out seed) and the tables (the held-out test at dt/2 and dt/4 too), the
-# figure and its JSON, with the seed-0 flatfish of the reproduction study (one light straight
-# ahead) beside them.
-# Usage: bash benchmarks/phototaxis.sh [OUT_DIR]   (default runs/phototaxis; SEEDS overrides, as a
-# sweep SPEC, e.g. 0-4; FLATFISH_SEEDS the flatfish's, e.g. "0 1", empty for none; COMPARE: more
-# run directories to compare, default runs/swimmers/flatfish-seed0 when it exists)
+# the convergence check on the task's light); then `aquaevo phototaxis --json` of every elite (32
+# held-out lights, the default held-out seed), the tables (the held-out test at dt/2 and dt/4
+# too), the figures and their JSON in docs/figures/phototaxis-cpg/, and the envelope (128 more
+# lights, farther and steeper ones: benchmarks/phototaxis_envelope.py). The earlier studies (the
+# fish's on seeds 0-4 with the flatfish beside it, the shark's network) ran it with their recipe
+# of the time: SEEDS=0-4 FLATFISH_SEEDS=0 FIGURES=docs/figures.
+# Usage: bash benchmarks/phototaxis.sh [OUT_DIR]   (default runs/phototaxis-cpg; SEEDS overrides, as
+# a sweep SPEC, e.g. 0-4; FLATFISH_SEEDS the recipe with the flatfish, e.g. "0 1", default none;
+# COMPARE: more run directories to compare; FIGURES: where the figures and JSON go)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:-runs/phototaxis}
+out=${1:-runs/phototaxis-cpg}
+figures=${FIGURES:-docs/figures/phototaxis-cpg}
 bin=${AQUAEVO:-.venv/bin/aquaevo}
 py=${PYTHON:-.venv/bin/python}
-"$bin" sweep --config examples/phototaxis.toml --seeds "${SEEDS:-0-4}" --out "$out" --quiet
+"$bin" sweep --config examples/phototaxis.toml --seeds "${SEEDS:-0-2}" --out "$out" --quiet
 compare=()
-for seed in ${FLATFISH_SEEDS-0}; do
+for seed in ${FLATFISH_SEEDS-}; do
   run="$out-flatfish/flatfish-seed$seed"
   if [[ -f "$run/history.csv" && -f "$run/checkpoint.npz" ]]; then
     "$bin" evolve --resume "$run" --quiet
@@ -28,7 +30,7 @@ for seed in ${FLATFISH_SEEDS-0}; do
     "$bin" analyze "$run" --json > "$run/analysis.json"
   compare+=("$run")
 done
-for run in ${COMPARE:-runs/swimmers/flatfish-seed0}; do
+for run in ${COMPARE:-}; do
   [[ -f "$run/elite.npz" ]] && compare+=("$run")
 done
 for run in "$out"/*-seed*/ "${compare[@]}"; do
@@ -36,4 +38,5 @@ for run in "$out"/*-seed*/ "${compare[@]}"; do
     "$bin" phototaxis "$run" --json > "$run/phototaxis.json"
 done
 "$py" benchmarks/phototaxis_summary.py "$out" --compare "${compare[@]}" \
-  --figure docs/figures/phototaxis.png --json docs/figures/phototaxis.json --finer
+  --figure "$figures/phototaxis.png" --json "$figures/summary.json" --finer
+"$py" benchmarks/phototaxis_envelope.py "$out"/*-seed*/ --json > "$figures/envelope.json"
