@@ -184,3 +184,16 @@ def test_cpg_is_deterministic_over_many_lights():
     first = evaluate(genomes, settings)
     np.testing.assert_array_equal(first, evaluate(genomes, settings))
     assert np.all(np.isfinite(first))
+
+
+def test_validate_measures_the_cpg_servos_against_their_commanded_speeds():
+    """aquaevo validate's joint-speed check: a CPG servo's target is an angle, so its joints are
+    held to the speeds it is commanded at each physics step (against the angles, the hand-set
+    swim's joints would read as 20 times too fast)."""
+    from aquaevo.tools.gait import SPEED_TOL, joint_speed_excess
+
+    n = SHARK.creature.n_actuators
+    genome = np.concatenate([[0.6, 1.0, 1.4, 0, 0], np.zeros(n), [1.5, 1.5, 1.5, 0, 0],
+                             [0, 0, 0, 2, 2], np.zeros(n), [3.0], [0.0, -1.0, -2.0, 0.0, 0.0]])
+    short = replace(SHARK, task=replace(SHARK.task, steps=240))
+    assert joint_speed_excess(short, genome) <= SPEED_TOL

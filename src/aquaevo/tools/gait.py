@@ -30,20 +30,27 @@ SPEED_TOL = 0.20
 
 def joint_speed_excess(settings: EpisodeSettings, genome: np.ndarray) -> float:
     """(largest |joint speed| of any joint at any physics step) / (largest |command| of any servo
-    at any control step) - 1, over one episode."""
+    at any control step) - 1, over one episode. An oscillator's command is its target speed; a
+    position servo's (brain.position_servos, every servo of the steering CPG) is the speed it is
+    commanded at each physics step (its target is an angle)."""
     world = build_world(settings)
     model, data = world.model, mujoco.MjData(world.model)
     data.userdata[:] = genome
     n = settings.creature.n_actuators
     target = state_slices(n, world.layout.n_out)["target"]
     dofs = [model.jnt_dofadr[model.actuator_trnid[i, 0]] for i in range(n)]
+    position = np.zeros(n, bool)
+    position[settings.position_indices] = True
+    position[:] |= settings.brain.kind == "cpg"
     speed, command = np.zeros(n), np.zeros(n)
     for _ in range(settings.task.steps):
         mujoco.mj_forward(model, data)
-        command = np.maximum(command, np.abs(data.plugin_state[world.brain_state][target]))
+        oscillator = np.abs(data.plugin_state[world.brain_state][target])
+        command = np.maximum(command, np.where(position, 0.0, oscillator))
         for _ in range(settings.physics.substeps):
             mujoco.mj_step(model, data)
             speed = np.maximum(speed, np.abs(data.qvel[dofs]))
+            command = np.maximum(command, np.where(position, np.abs(data.ctrl), 0.0))
     return float(speed.max() / max(command.max(), 1e-12) - 1.0)
 
 
