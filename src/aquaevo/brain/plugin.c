@@ -64,16 +64,7 @@
 
 #include <mujoco/mujoco.h>
 
-#define AB_NAME "aquaevo.brain"
-#define AB_MAX_ACT 16
-#define AB_MAX_SENSOR 8
-#define AB_MAX_IN (7 * AB_MAX_ACT + 4 * AB_MAX_SENSOR)
-#define AB_MAX_HIDDEN 1024
-#define AB_MAX_OUT (2 * AB_MAX_ACT)
-
-enum {
-  S_STEP = 0, S_TIME0, S_FIT, S_DIV, S_FIT_P, S_DIV_P, S_TICKS, S_PHASE
-};
+#include "brain.h"
 
 static const char* const ab_attributes[] = {
   "sensors", "light", "substeps", "r_max", "omega_max", "hidden", "biases", "max_speed",
@@ -81,27 +72,6 @@ static const char* const ab_attributes[] = {
   "position_time", "cpg",
 };
 #define AB_NATTRIBUTE ((int)(sizeof(ab_attributes) / sizeof(ab_attributes[0])))
-
-typedef struct {
-  int nact, nsensor, nin, nhidden, nout, biases, substeps, normalize, external;
-  int cpg;                      // 1: the steering CPG instead of the network (header)
-  int nslot;                    // the network's actuator slots (>= nact; default nact)
-  int slot[AB_MAX_ACT];         // each actuator's slot (default: its index)
-  int position[AB_MAX_ACT];     // 1: a position servo (its angle set by the network)
-  mjtNum position_time;         // s: a position servo's approach time constant
-  int nparam;
-  mjtNum light[3], r_max, omega_max, max_speed, limit_brake;
-  int light_mocap;              // -1: the constant light; else the mocap body holding the light
-  int act_dof[AB_MAX_ACT];      // the actuated hinge's dof
-  int act_qpos[AB_MAX_ACT];     // its qpos address
-  int act_limited[AB_MAX_ACT];  // 1: the joint has a range, which the servo guard respects
-  mjtNum act_range[2 * AB_MAX_ACT];  // rad: the joint's range (lo, hi)
-  int act_child[AB_MAX_ACT];    // body the joint moves
-  int act_parent[AB_MAX_ACT];   // its parent body
-  mjtNum angle_scale[AB_MAX_ACT];  // rad: the joint's limit (pi if unlimited), with normalize
-  mjtNum angle_limit[AB_MAX_ACT];  // rad: the joint's limit, max(|lo|, |hi|) (0 if unlimited)
-  int sensor_site[AB_MAX_SENSOR];
-} abConfig;
 
 //---------------------------------- configuration -------------------------------------------------
 
@@ -307,11 +277,6 @@ static void ab_read_config(const mjModel* m, int instance, abConfig* c, int with
 //---------------------------------- the controller ------------------------------------------------
 
 // the network's inputs, table 1
-// the light's position in this simulation
-static const mjtNum* ab_light(const abConfig* c, const mjData* d) {
-  return c->light_mocap >= 0 ? d->mocap_pos + 3 * c->light_mocap : c->light;
-}
-
 static void ab_inputs(const abConfig* c, const mjModel* m, const mjData* d, const mjtNum* phi,
                       mjtNum* x) {
   if (c->nslot > c->nact) memset(x, 0, 7 * c->nslot * sizeof(mjtNum));  // the empty slots
@@ -390,58 +355,6 @@ static void ab_network(const abConfig* c, const mjtNum* genome, const mjtNum* x,
     for (int k = 0; k < no; k++) o[k] += hj * row[k];
   }
   for (int k = 0; k < no; k++) out[k] = tanh(o[k]);
-}
-
-// the steering CPG's inputs: the light's bearing over pi and its elevation over pi/2, seen from
-// the eyes' mean in the frame of the first eye's body (the head)
-static void ab_cpg_inputs(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* x) {
-  mjtNum eye[3] = {0, 0, 0}, dir[3], loc[3];
-  for (int j = 0; j < c->nsensor; j++) {
-    for (int a = 0; a < 3; a++) eye[a] += d->site_xpos[3 * c->sensor_site[j] + a] / c->nsensor;
-  }
-  const mjtNum* light = ab_light(c, d);
-  for (int a = 0; a < 3; a++) dir[a] = light[a] - eye[a];
-  mju_mulMatTVec3(loc, d->xmat + 9 * m->site_bodyid[c->sensor_site[0]], dir);
-  x[0] = atan2(loc[2], loc[0]) / mjPI;
-  x[1] = atan2(loc[1], sqrt(loc[0] * loc[0] + loc[2] * loc[2])) / (0.5 * mjPI);
-}
-
-// the steering CPG's control step (header): targets, feed-forward speeds, the next phase
-static void ab_cpg_step(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* st,
-                        mjtNum dt) {
-  const int n = c->nact, ns = c->nslot;
-  const mjtNum* g = d->userdata;
-  const mjtNum* A = g;
-  const mjtNum* B = g + ns;
-  const mjtNum* Ky = g + 2 * ns;
-  const mjtNum* Kp = g + 3 * ns;
-  const mjtNum* Ka = g + 4 * ns;
-  const mjtNum* phi = g + 5 * ns + 1;
-  mjtNum* phase = st + S_PHASE;
-  mjtNum* phase_p = phase + n;
-  mjtNum* R = phase + 2 * n;
-  mjtNum* Omega = R + n;
-  mjtNum* target = Omega + n;
-  mjtNum* out = target + n + 1;
-  mjtNum* x = out + c->nout;
-  ab_cpg_inputs(c, m, d, x);
-  const mjtNum w = c->omega_max * 0.5 * (tanh(g[5 * ns]) + 1);
-  memset(out, 0, c->nout * sizeof(mjtNum));
-  for (int i = 0; i < n; i++) {
-    const int s = c->slot[i];
-    const mjtNum p = phase[i] + phi[s];
-    const mjtNum a = A[s] + Ka[s] * x[0];
-    const mjtNum t = tanh(a * sin(p) + B[s] + Ky[s] * x[0] + Kp[s] * x[1]);
-    mjtNum f = c->angle_limit[i] * (1 - t * t) * a * w * cos(p);
-    if (f > c->r_max) f = c->r_max;
-    if (f < -c->r_max) f = -c->r_max;
-    out[2 * s] = t;
-    out[2 * s + 1] = f;
-    R[i] = a;
-    Omega[i] = w;
-    target[i] = c->angle_limit[i] * t;
-    phase_p[i] = phase[i] + w * dt;
-  }
 }
 
 static int ab_state_ok(const abConfig* c, const mjModel* m, const mjData* d) {
