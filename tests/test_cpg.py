@@ -132,13 +132,17 @@ def test_cpg_motionless_genome_keeps_the_creature_at_rest():
     np.testing.assert_allclose(still, want, rtol=1e-6)
 
 
-def _steered(light_offset, ky, kp):
-    """The shark's hand-set CPG (a travelling wave down the body, fins still) with steering
-    gains ky on the body's joints and kp on the fins: closest approach (m) to a light."""
+def _hand_set(ky, kp):
+    """The shark's hand-set CPG genome: a travelling wave down the body, fins still, steering
+    gains ky on the body's joints and kp on the fins."""
     n = SHARK.creature.n_actuators
-    a = np.array([0.6, 1.0, 1.4, 0.0, 0.0])
-    genome = np.concatenate([a, np.zeros(n), [ky, ky, ky, 0, 0], [0, 0, 0, kp, kp], np.zeros(n),
-                             [3.0], [0.0, -1.0, -2.0, 0.0, 0.0]])
+    return np.concatenate([[0.6, 1.0, 1.4, 0.0, 0.0], np.zeros(n), [ky, ky, ky, 0, 0],
+                           [0, 0, 0, kp, kp], np.zeros(n), [3.0], [0.0, -1.0, -2.0, 0.0, 0.0]])
+
+
+def _steered(light_offset, ky, kp):
+    """The hand-set CPG's closest approach (m) to a light."""
+    genome = _hand_set(ky, kp)
     light = np.array(SHARK.task.start) + np.array(light_offset, float)
     world = build_world(SHARK)
     return float(record(genome, world=world, light=light).light_distance(light).min())
@@ -192,8 +196,5 @@ def test_validate_measures_the_cpg_servos_against_their_commanded_speeds():
     swim's joints would read as 20 times too fast)."""
     from aquaevo.tools.gait import SPEED_TOL, joint_speed_excess
 
-    n = SHARK.creature.n_actuators
-    genome = np.concatenate([[0.6, 1.0, 1.4, 0, 0], np.zeros(n), [1.5, 1.5, 1.5, 0, 0],
-                             [0, 0, 0, 2, 2], np.zeros(n), [3.0], [0.0, -1.0, -2.0, 0.0, 0.0]])
     short = replace(SHARK, task=replace(SHARK.task, steps=240))
-    assert joint_speed_excess(short, genome) <= SPEED_TOL
+    assert joint_speed_excess(short, _hand_set(1.5, 2.0)) <= SPEED_TOL
