@@ -117,9 +117,10 @@ def aquaevo(*args, cwd=None):
 @pytest.mark.slow
 @pytest.mark.ray  # its last run is on Ray (pyproject.toml, markers)
 def test_a_short_coevolution_runs_resumes_and_its_elite_replays_in_its_own_body(tmp_path):
+    # the recipe's brain, the steering CPG (the network's chains: the map-elites tests below)
     cfg = tmp_path / "coevo.toml"
     cfg.write_text('[creature]\nkind = "chain"\n[morphology]\nevolve = true\n'
-                   '[brain]\nhidden = 4\nbiases = true\n[task]\nsteps = 60\n'
+                   '[brain]\nkind = "cpg"\n[task]\nsteps = 60\n'
                    '[ga]\npopulation = 8\nelite = 2\nparents = 2\nrandom = 2\n'
                    '[run]\ngenerations = 3\n')
     whole, part = tmp_path / "whole", tmp_path / "part"

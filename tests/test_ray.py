@@ -115,11 +115,13 @@ def test_the_ray_backend_gives_the_local_history_whatever_the_actors(reference, 
                 if str(tmp_path) in cmdline(int(p))]
 
 
-def test_a_multi_light_run_on_ray_is_the_local_one(tmp_path):
-    """The phototaxis recipe's kind of run (the fish, a small brain with biases, full CMA-ES, 2
-    lights drawn anew every generation) gives the same history on Ray as locally."""
+@pytest.mark.parametrize("brain", ["hidden = 4\nbiases = true", 'kind = "cpg"'])
+def test_a_multi_light_run_on_ray_is_the_local_one(tmp_path, brain):
+    """The phototaxis recipes' kind of run (the fish, a small network with biases or the
+    steering CPG, full CMA-ES, 2 lights drawn anew every generation) gives the same history on
+    Ray as locally."""
     cfg = tmp_path / "lights.toml"
-    cfg.write_text('[creature]\nkind = "fish"\n[brain]\nhidden = 4\nbiases = true\n'
+    cfg.write_text(f'[creature]\nkind = "fish"\n[brain]\n{brain}\n'
                    '[task]\nsteps = 30\nn_lights = 2\nresample_lights = true\n'
                    '[optimizer]\nkind = "cmaes"\n[cmaes]\npopulation = 6\ninit_best_of = 6\n'
                    '[run]\ngenerations = 3\n')
