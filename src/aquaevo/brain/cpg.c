@@ -24,8 +24,7 @@ void ab_cpg_inputs(const abConfig* c, const mjModel* m, const mjData* d, mjtNum*
 }
 
 // the steering CPG's control step (header): targets, feed-forward speeds, the next phase
-void ab_cpg_step(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* st,
-                        mjtNum dt) {
+void ab_cpg_step(const abConfig* c, const mjModel* m, const mjData* d, mjtNum* st, mjtNum dt) {
   const int n = c->nact, ns = c->nslot;
   const mjtNum* g = d->userdata;
   const mjtNum* A = g;

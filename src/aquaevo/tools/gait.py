@@ -39,9 +39,8 @@ def joint_speed_excess(settings: EpisodeSettings, genome: np.ndarray) -> float:
     n = settings.creature.n_actuators
     target = state_slices(n, world.layout.n_out)["target"]
     dofs = [model.jnt_dofadr[model.actuator_trnid[i, 0]] for i in range(n)]
-    position = np.zeros(n, bool)
+    position = np.full(n, settings.brain.kind == "cpg")
     position[settings.position_indices] = True
-    position[:] |= settings.brain.kind == "cpg"
     speed, command = np.zeros(n), np.zeros(n)
     for _ in range(settings.task.steps):
         mujoco.mj_forward(model, data)
