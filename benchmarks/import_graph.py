@@ -2,13 +2,13 @@
 
     python benchmarks/import_graph.py [--modules] [--json]
 
-Reads every import of ``src/aquaevo`` and ``benchmarks/`` from the source (AST: imports inside
-functions count too; tests are left out). A node is a module at the top of the package or a
-whole subpackage, and ``benchmarks`` is one node (``--modules``: every module is its own node).
-An edge is one importer -> imported pair of distinct nodes. The depth is the number of nodes on
-the longest chain of imports once every circle is taken as one node. A circle is a set of nodes
-that reach each other (a strongly connected component of more than one node).
-"""
+Reads every import of ``src/aquaevo``, ``benchmarks/`` and ``studies/`` from the source (AST:
+imports inside functions count too; tests are left out). A node is a module at the top of the
+package or a whole subpackage, and ``benchmarks`` and ``studies`` are one node each
+(``--modules``: every module is its own node). An edge is one importer -> imported pair of
+distinct nodes. The depth is the number of nodes on the longest chain of imports once every
+circle is taken as one node. A circle is a set of nodes that reach each other (a strongly
+connected component of more than one node)."""
 
 from __future__ import annotations
 
@@ -27,9 +27,11 @@ def module_name(path: Path) -> str:
 
 
 def modules() -> dict[str, Path]:
-    """Every module of the package by dotted name, and each benchmark script as benchmarks.X."""
+    """Every module of the package by dotted name, each benchmark script as benchmarks.X and each
+    study's script as studies.STUDY.X."""
     out = {module_name(p): p for p in PACKAGE.rglob("*.py")}
     out.update({f"benchmarks.{p.stem}": p for p in (ROOT / "benchmarks").glob("*.py")})
+    out.update({f"studies.{p.parent.name}.{p.stem}": p for p in (ROOT / "studies").glob("*/*.py")})
     return out
 
 
@@ -58,8 +60,9 @@ def imported(path: Path, name: str, known: set[str]) -> set[str]:
 
 
 def node_of(module: str, per_module: bool) -> str:
-    if per_module or module.startswith("benchmarks"):
-        return "benchmarks" if module.startswith("benchmarks") and not per_module else module
+    top = module.partition(".")[0]
+    if per_module or top in ("benchmarks", "studies"):
+        return top if top in ("benchmarks", "studies") and not per_module else module
     parts = module.split(".")
     return ".".join(parts[:2]) if len(parts) > 1 else module
 
