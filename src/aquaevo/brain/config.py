@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -19,29 +19,47 @@ class BrainConfig:
     (rad/s) from two tanh outputs o, o'; its target joint speed is ``R_i sin(phase_i + phi_i)``.
     """
 
-    r_max: float = 12.0  # rad/s, largest oscillation amplitude of the target joint speed
-    omega_max: float = 4.0 * math.pi  # rad/s, largest oscillator frequency (2 Hz)
-    hidden: int | None = None  # hidden units; None: twice the inputs (the paper's 58)
-    biases: bool = False  # the paper evolves weights only; biases are our switchable addition
-    max_speed: float = 1000.0  # any |qvel| beyond this (m/s or rad/s) flags divergence
-    normalize: bool = True  # scale the inputs to ~[-1, 1] (a departure, see docs/creature.md)
-    # s: towards a joint limit a servo is commanded at most (distance to the limit) / limit_brake,
-    # at every physics step, so that no gait drives a joint into its limit (docs/creature.md);
-    # 0: the paper's literal servo (the oscillator's target as it is). With the servo's own time
-    # constant tau the approach is overdamped for limit_brake >= 4 tau (damping ratio
-    # 0.5 sqrt(limit_brake / tau)); shorter brakes overshoot into the stop
-    limit_brake: float = 0.04
-    # servos (the creature's actuator names) driven as position servos: the network's first
-    # output for each sets its joint's angle (the output x the joint's limit) and the servo closes
-    # in on it with time constant position_time (s); its second output is unused. For a fin that
-    # must hold an angle (a shark's pectoral planes); () (default): every servo an oscillator
-    position_servos: tuple[str, ...] = ()
-    position_time: float = 0.1
-    # "network": the paper's network (above); "cpg": no network, a central pattern generator with
-    # a steering law drives every servo as a position servo (docs/creature.md, "The steering
-    # CPG"): target_i = limit_i tanh((A + Ka u) sin(phase + phi) + B + Ky u + Kp v), u the light's
-    # bearing over pi, v its elevation over pi/2, one frequency for all
-    kind: str = "network"
+    r_max: float = field(default=12.0, metadata={
+        "unit": "rad/s", "valid": "> 0",
+        "doc": "largest oscillation amplitude of the target joint speed"})
+    omega_max: float = field(default=4.0 * math.pi, metadata={
+        "unit": "rad/s", "valid": "> 0", "doc": "largest oscillator frequency (4 pi: 2 Hz)"})
+    hidden: int | None = field(default=None, metadata={
+        "unit": "-", "valid": "1-1024, or unset",
+        "doc": "hidden units; unset: twice the inputs (the paper's 58)"})
+    biases: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the network has biases (the paper evolves weights only)"})
+    max_speed: float = field(default=1000.0, metadata={
+        "unit": "m/s or rad/s", "valid": "> 0",
+        "doc": "any |qvel| beyond this flags the episode as diverged"})
+    normalize: bool = field(default=True, metadata={
+        "unit": "-", "doc": "scale the network's inputs to about [-1, 1] (false: the paper's "
+                            "raw inputs)"})
+    limit_brake: float = field(default=0.04, metadata={
+        "unit": "s", "valid": ">= 0 (0: off)",
+        "doc": "towards a joint limit a servo is commanded at most (distance to the limit) / "
+               "limit_brake, at every physics step, so that no gait drives a joint into its "
+               "limit; 0: the paper's literal servo (the oscillator's target as it is). With the "
+               "servo's own time constant tau the approach is overdamped for limit_brake >= "
+               "4 tau (damping ratio 0.5 sqrt(limit_brake / tau)); shorter brakes overshoot "
+               "into the stop"})
+    position_servos: tuple[str, ...] = field(default=(), metadata={
+        "unit": "-", "valid": "distinct actuator names of the creature",
+        "doc": "servos driven as position servos: the network's first output for each sets its "
+               "joint's angle (the output x the joint's limit) and the servo closes in on it "
+               "with time constant position_time; its second output is unused. For a fin that "
+               "must hold an angle (a shark's pectoral planes); empty: every servo an "
+               "oscillator"})
+    position_time: float = field(default=0.1, metadata={
+        "unit": "s", "valid": "> 0",
+        "doc": "time constant of a position servo (position_servos, and every servo of the "
+               "cpg)"})
+    kind: str = field(default="network", metadata={
+        "unit": "-", "valid": '"network" or "cpg"',
+        "doc": "network: the paper's network; cpg: no network, a central pattern generator "
+               "with a steering law drives every servo as a position servo: target_i = limit_i "
+               "tanh((A + Ka u) sin(phase + phi) + B + Ky u + Kp v), u the light's bearing over "
+               "pi, v its elevation over pi/2, one frequency for all"})
 
     def __post_init__(self) -> None:
         if self.kind not in BRAIN_KINDS:

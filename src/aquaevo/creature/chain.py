@@ -16,7 +16,7 @@ one error naming the key.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import mujoco
@@ -50,67 +50,101 @@ def _lengths(owner: str, value, n: int) -> tuple[float, ...]:
 @dataclass(frozen=True)
 class ChainDesign(SegmentChain):
     kind: ClassVar[str] = "chain"
-    # (length along x, height along y, width along z), m; the head carries the eyes
-    head: tuple[float, float, float] = (0.30, 0.12, 0.06)
-    # the segments behind it, front first (2 to 8)
-    segments: tuple[tuple[float, float, float], ...] = (
-        (0.20, 0.09, 0.045), (0.15, 0.06, 0.03), (0.12, 0.04, 0.02))
-    # per joint (one in front of each segment): "lateral" (bends sideways) or "vertical"
-    bending: tuple[str, ...] = ("lateral", "lateral", "lateral")
-    joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit either way
-    # per joint, front first: 0, a servo drives it; f > 0, a passive hinge (no servo) on a
-    # torsional spring k = I (2 pi f)^2 of natural frequency f, I = 1 / (M^-1)_jj the hinge's
-    # inertia at rest with every other degree of freedom free, in the water the body swims in
-    # (its added mass included where the water has it: the servos' rule), so that the spring's
-    # rate 2 pi f is bounded by construction; empty: a servo on every joint
-    joint_spring: tuple[float, ...] = ()
-    # a plate fixed behind the last segment: (length along x, height along y), m; (0, 0): none
-    caudal_fin: tuple[float, float] = (0.10, 0.24)
-    fin_thickness: float = 0.01  # m, of every fin plate
-    # two fins on the head's flanks that pitch (the shark's): (chord, span), m; (0, 0): none
-    pectoral_fin: tuple[float, float] = (0.0, 0.0)
-    pectoral_range: float = 45.0  # deg, either way
-    # m^3: every length (fins and eyes included) scaled so that the body has this volume; unset:
-    # the sizes as given
-    volume: float | None = None
-    eye_radius: float = 0.02  # m
-    ballast: float = 0.5  # the head's ventral half is (1 + b) x density, its dorsal (1 - b) x
-    density: float = WATER_DENSITY  # kg/m^3, of every part
-    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
-    # N m per m^2 of the smaller face a hinge joins: 5,000 gives the fish's first hinge (rear
-    # body 0.09 x 0.045 m) its 20 N m
-    motor_torque_per_area: float = 5000.0
-    # physics steps per control step: 4 (1/240 s), one more than the eel's and the fish's. At
-    # 1/180 s co-evolution's bodies leaned on the step: 6 of the 20 best cells of a run failed
-    # the convergence criterion (their rear joints, of the narrowest ranges, pushed 1.1-1.7 x
-    # past their stops by the water); 1 of the same 20 at 1/240 s, and 3 of the 20 best of a run
-    # evolved at 1/240 s (docs/coevolution.md, "What evolution exploited")
-    substeps: int | None = 4
-    # true: the brain is sized for the largest chain (8 joints and the pectoral fins: 10 servo
-    # slots; joint i in slot i - 1, the fins in slots 8 and 9), so that every chain's genome has
-    # one length (a body evolved with its brain); false: one slot per servo
-    padded_brain: bool = False
-    # the body genome's bounds (a body evolved with its brain, ``[morphology] evolve = true``:
-    # ChainGenome): segments behind the head, each box's length, height and width (m, before the
-    # body is scaled to its volume), each joint's range (deg), the fins' two sizes (m)
-    segments_bounds: tuple[int, int] = (MIN_SEGMENTS, MAX_SEGMENTS)
-    length_bounds: tuple[float, float] = (0.05, 0.40)
-    height_bounds: tuple[float, float] = (0.02, 0.20)
-    width_bounds: tuple[float, float] = (0.01, 0.10)
-    joint_range_bounds: tuple[float, float] = (10.0, 60.0)
-    caudal_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.02, 0.20),
-                                                                          (0.05, 0.40))
-    pectoral_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.03, 0.15),
-                                                                            (0.05, 0.30))
-    # the fins' largest share of an evolved body's volume (ChainGenome shrinks a body's fin
-    # plates, their planform alike, to it); unset: none (the default chain's fins are 7 %; an
-    # evolved body without it put 53 % of its volume in its fins: docs/coevolution.md)
-    fin_share_max: float | None = None
-    # true: the body genome also chooses each joint's servo or spring (ChainGenome: 16 more
-    # genes, a spring's presence and its frequency within spring_frequency_bounds, Hz); false:
-    # a servo on every joint, and the genome of 50 genes
-    passive_joints: bool = False
-    spring_frequency_bounds: tuple[float, float] = (1.0, 6.0)
+    head: tuple[float, float, float] = field(default=(0.30, 0.12, 0.06), metadata={
+        "unit": "m", "valid": "three lengths > 0",
+        "doc": "the head's (length along x, height along y, width along z); it carries the "
+               "eyes"})
+    segments: tuple[tuple[float, float, float], ...] = field(default=(
+        (0.20, 0.09, 0.045), (0.15, 0.06, 0.03), (0.12, 0.04, 0.02)), metadata={
+        "unit": "m", "valid": "2-8 boxes of three lengths > 0",
+        "doc": "the segments behind the head, front first, each (length, height, width)"})
+    bending: tuple[str, ...] = field(default=("lateral", "lateral", "lateral"), metadata={
+        "unit": "-", "valid": 'one per joint, each "lateral" or "vertical"',
+        "doc": "per joint (one in front of each segment): lateral (bends sideways) or vertical "
+               "(up and down)"})
+    joint_range: tuple[float, ...] = field(default=(30.0, 40.0, 50.0), metadata={
+        "unit": "deg", "valid": "one per joint, each in (0, 90]",
+        "doc": "each hinge's limit either way"})
+    joint_spring: tuple[float, ...] = field(default=(), metadata={
+        "unit": "Hz", "valid": "empty, or one per joint, each >= 0",
+        "doc": "per joint, front first: 0, a servo drives it; f > 0, a passive hinge (no servo) "
+               "on a torsional spring k = I (2 pi f)^2 of natural frequency f, I = 1 / "
+               "(M^-1)_jj the hinge's inertia at rest with every other degree of freedom free, "
+               "in the water the body swims in (its added mass included where the water has "
+               "it: the servos' rule), so that the spring's rate 2 pi f is bounded by "
+               "construction; empty: a servo on every joint"})
+    caudal_fin: tuple[float, float] = field(default=(0.10, 0.24), metadata={
+        "unit": "m", "valid": "two lengths > 0, or [0, 0] for none",
+        "doc": "a plate fixed behind the last segment: (length along x, height along y)"})
+    fin_thickness: float = field(default=0.01, metadata={
+        "unit": "m", "valid": "> 0", "doc": "of every fin plate"})
+    pectoral_fin: tuple[float, float] = field(default=(0.0, 0.0), metadata={
+        "unit": "m", "valid": "two lengths > 0, or [0, 0] for none",
+        "doc": "two fins on the head's flanks that pitch (the shark's): (chord, span)"})
+    pectoral_range: float = field(default=45.0, metadata={
+        "unit": "deg", "valid": "(0, 90]", "doc": "the pectoral fins' limit either way"})
+    volume: float | None = field(default=None, metadata={
+        "unit": "m^3", "valid": "> 0, or unset",
+        "doc": "every length (fins and eyes included) scaled so that the body has this volume; "
+               "unset: the sizes as given"})
+    eye_radius: float = field(default=0.02, metadata={
+        "unit": "m", "valid": "> 0, the eyes on the head", "doc": "radius of the two sphere eyes"})
+    ballast: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "[0, 1)",
+        "doc": "b: the head's ventral half is (1 + b) x density, its dorsal (1 - b) x"})
+    density: float = field(default=WATER_DENSITY, metadata={
+        "unit": "kg/m^3", "valid": "> 0", "doc": "of every part"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0", "doc": "each servo's response time (kv = I / tau)"})
+    motor_torque_per_area: float = field(default=5000.0, metadata={
+        "unit": "N m/m^2", "valid": "> 0",
+        "doc": "a servo's torque limit per m^2 of the smaller face its hinge joins: 5,000 gives "
+               "the fish's first hinge (rear body 0.09 x 0.045 m) its 20 N m"})
+    substeps: int | None = field(default=4, metadata={
+        "unit": "-", "valid": "1-64, or unset (physics.substeps)",
+        "doc": "physics steps per control step: 4 (1/240 s), at which evolved bodies, their "
+               "rear joints pushed past their stops by the water, meet the timestep "
+               "convergence criterion"})
+    padded_brain: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the brain is sized for the largest chain (8 joints and the pectoral "
+                            "fins: 10 servo slots; joint i in slot i - 1, the fins in slots 8 "
+                            "and 9), so that every chain's genome has one length (a body "
+                            "evolved with its brain); false: one slot per servo"})
+    segments_bounds: tuple[int, int] = field(default=(MIN_SEGMENTS, MAX_SEGMENTS), metadata={
+        "unit": "-", "valid": "lo <= hi within [2, 8]",
+        "doc": "a body genome's bounds ([morphology] evolve = true): segments behind the head"})
+    length_bounds: tuple[float, float] = field(default=(0.05, 0.40), metadata={
+        "unit": "m", "valid": "0 < lo <= hi",
+        "doc": "a body genome's bounds: each box's length (before the body is scaled to its "
+               "volume)"})
+    height_bounds: tuple[float, float] = field(default=(0.02, 0.20), metadata={
+        "unit": "m", "valid": "0 < lo <= hi", "doc": "a body genome's bounds: each box's height"})
+    width_bounds: tuple[float, float] = field(default=(0.01, 0.10), metadata={
+        "unit": "m", "valid": "0 < lo <= hi", "doc": "a body genome's bounds: each box's width"})
+    joint_range_bounds: tuple[float, float] = field(default=(10.0, 60.0), metadata={
+        "unit": "deg", "valid": "0 < lo <= hi <= 90",
+        "doc": "a body genome's bounds: each joint's range"})
+    caudal_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = field(
+        default=((0.02, 0.20), (0.05, 0.40)), metadata={
+            "unit": "m", "valid": "two [lo, hi], 0 < lo <= hi",
+            "doc": "a body genome's bounds: the caudal fin's length and height"})
+    pectoral_fin_bounds: tuple[tuple[float, float], tuple[float, float]] = field(
+        default=((0.03, 0.15), (0.05, 0.30)), metadata={
+            "unit": "m", "valid": "two [lo, hi], 0 < lo <= hi",
+            "doc": "a body genome's bounds: the pectoral fins' chord and span"})
+    fin_share_max: float | None = field(default=None, metadata={
+        "unit": "-", "valid": "in (0, 1), or unset",
+        "doc": "the fins' largest share of an evolved body's volume (ChainGenome shrinks a "
+               "body's fin plates, their planform alike, to it; the default chain's fins are "
+               "7 %); unset: no limit"})
+    passive_joints: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the body genome also chooses each joint's servo or spring (16 more "
+                            "genes: a spring's presence and its frequency within "
+                            "spring_frequency_bounds); false: a servo on every joint, and a "
+                            "body genome of 50 genes"})
+    spring_frequency_bounds: tuple[float, float] = field(default=(1.0, 6.0), metadata={
+        "unit": "Hz", "valid": "0 < lo <= hi",
+        "doc": "a body genome's bounds: a passive joint's spring frequency"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", _lengths("head", self.head, 3))

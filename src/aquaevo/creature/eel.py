@@ -5,7 +5,7 @@ a lamprey; two eyes on the flanks of the head. Every dimension is justified in d
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import mujoco
@@ -24,22 +24,40 @@ from aquaevo.creature.base import (
 @dataclass(frozen=True)
 class EelDesign(SegmentChain):
     kind: ClassVar[str] = "eel"
-    segments: int = 6  # boxes, head first (segments - 1 hinges)
-    body_length: float = 1.0  # m, head to tail tip, split equally among the segments
-    height: float = 0.08  # m, dorsoventral (y) of the head, median fins included
-    tail_height: float = 0.08  # m, of the last segment; linear in between
-    width: float = 0.03  # m, lateral (z) thickness of the head
-    tail_width: float = 0.015  # m, of the last segment; linear in between
-    joint_range: float = 40.0  # deg, the rear-most hinge's limit either way
-    front_joint_range: float = 40.0  # deg, the front-most hinge's; linear in between
-    eye_radius: float = 0.02  # m
-    ballast: float = 0.5  # the head's ventral half is (1 + b) x density, its dorsal (1 - b) x
-    density: float = WATER_DENSITY  # kg/m^3, mean density of every segment
-    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
-    motor_torque: float = 20.0  # N m
-    # physics steps per control step (None: physics.substeps). 3 (1/180 s): the chain's fastest
-    # coupled servo mode, 2.67 / tau, is beyond RK4's stability at 1/120 s (docs/swimmers.md)
-    substeps: int | None = 3
+    segments: int = field(default=6, metadata={
+        "unit": "-", "valid": "6-17", "doc": "boxes, head first (segments - 1 hinges)"})
+    body_length: float = field(default=1.0, metadata={
+        "unit": "m", "valid": "> 0",
+        "doc": "head to tail tip, split equally among the segments"})
+    height: float = field(default=0.08, metadata={
+        "unit": "m", "valid": "> 0",
+        "doc": "dorsoventral (y) height of the head, median fins included"})
+    tail_height: float = field(default=0.08, metadata={
+        "unit": "m", "valid": "> 0", "doc": "height of the last segment; linear in between"})
+    width: float = field(default=0.03, metadata={
+        "unit": "m", "valid": "> 0", "doc": "lateral (z) thickness of the head"})
+    tail_width: float = field(default=0.015, metadata={
+        "unit": "m", "valid": "> 0", "doc": "width of the last segment; linear in between"})
+    joint_range: float = field(default=40.0, metadata={
+        "unit": "deg", "valid": "(0, 90]", "doc": "the rear-most hinge's limit either way"})
+    front_joint_range: float = field(default=40.0, metadata={
+        "unit": "deg", "valid": "(0, 90]",
+        "doc": "the front-most hinge's limit either way; linear in between"})
+    eye_radius: float = field(default=0.02, metadata={
+        "unit": "m", "valid": "> 0", "doc": "radius of the two sphere eyes"})
+    ballast: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "[0, 1)",
+        "doc": "b: the head's ventral half is (1 + b) x density, its dorsal (1 - b) x"})
+    density: float = field(default=WATER_DENSITY, metadata={
+        "unit": "kg/m^3", "valid": "> 0", "doc": "mean density of every segment"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0", "doc": "each servo's response time (kv = I / tau)"})
+    motor_torque: float = field(default=20.0, metadata={
+        "unit": "N m", "valid": "> 0", "doc": "the servos' torque limit"})
+    substeps: int | None = field(default=3, metadata={
+        "unit": "-", "valid": "1-64, or unset (physics.substeps)",
+        "doc": "physics steps per control step: 3 (1/180 s), since the chain's fastest coupled "
+               "servo mode, 2.67 / tau, is beyond RK4's stability at 1/120 s"})
 
     def __post_init__(self) -> None:
         n = self.segments

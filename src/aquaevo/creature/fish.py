@@ -6,7 +6,7 @@ jack; two eyes on the flanks of the head. Every dimension is justified in docs/s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import mujoco
@@ -25,23 +25,32 @@ from aquaevo.creature.base import (
 @dataclass(frozen=True)
 class FishDesign(SegmentChain):
     kind: ClassVar[str] = "fish"
-    # (length along x, height along y, width along z) of each box, m: fore-body, rear body,
-    # peduncle, caudal fin
-    segments: tuple[tuple[float, float, float], ...] = (
+    segments: tuple[tuple[float, float, float], ...] = field(default=(
         (0.40, 0.14, 0.07),
         (0.23, 0.09, 0.045),
         (0.17, 0.045, 0.03),
         (0.17, 0.34, 0.012),
-    )
-    joint_range: tuple[float, ...] = (30.0, 40.0, 50.0)  # deg, each hinge's limit, front first
-    eye_radius: float = 0.02  # m
-    ballast: float = 0.5  # the fore-body's ventral half is (1 + b) x density, its dorsal (1 - b) x
-    density: float = WATER_DENSITY  # kg/m^3, mean density of every part
-    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
-    motor_torque: float = 20.0  # N m
-    # physics steps per control step (None: physics.substeps). 3 (1/180 s): at 1/120 s one elite
-    # in five failed the convergence criterion (+3.2 % at dt/4), its joints riding their stops
-    substeps: int | None = 3
+    ), metadata={"unit": "m", "valid": "3-17 boxes (a shark: 3-15) of three lengths > 0",
+                 "doc": "(length along x, height along y, width along z) of each box: "
+                        "fore-body, rear body, peduncle, caudal fin"})
+    joint_range: tuple[float, ...] = field(default=(30.0, 40.0, 50.0), metadata={
+        "unit": "deg", "valid": "one per hinge, each in (0, 90]",
+        "doc": "each hinge's limit either way, front first"})
+    eye_radius: float = field(default=0.02, metadata={
+        "unit": "m", "valid": "> 0", "doc": "radius of the two sphere eyes"})
+    ballast: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "[0, 1)",
+        "doc": "b: the fore-body's ventral half is (1 + b) x density, its dorsal (1 - b) x"})
+    density: float = field(default=WATER_DENSITY, metadata={
+        "unit": "kg/m^3", "valid": "> 0", "doc": "mean density of every part"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0", "doc": "each servo's response time (kv = I / tau)"})
+    motor_torque: float = field(default=20.0, metadata={
+        "unit": "N m", "valid": "> 0", "doc": "the servos' torque limit"})
+    substeps: int | None = field(default=3, metadata={
+        "unit": "-", "valid": "1-64, or unset (physics.substeps)",
+        "doc": "physics steps per control step: 3 (1/180 s), at which the fish's evolved gaits "
+               "meet the timestep convergence criterion"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "segments", check_boxes(self.segments, 3, "fish"))

@@ -11,7 +11,7 @@ widest. See docs/creature.md.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import mujoco
@@ -31,21 +31,32 @@ from aquaevo.creature.base import (
 @dataclass(frozen=True)
 class FlatfishDesign(SegmentChain):
     kind: ClassVar[str] = "flatfish"
-    # (length along x, thickness along y, width along z) of each box, m, head first
-    segments: tuple[tuple[float, float, float], ...] = (
+    segments: tuple[tuple[float, float, float], ...] = field(default=(
         (0.30, 0.040, 0.40),
         (0.25, 0.035, 0.34),
         (0.22, 0.030, 0.28),
         (0.20, 0.025, 0.20),
-    )
-    eye_radius: float = 0.03  # m, the two equal sphere eyes
-    eye_forward: float = 0.09  # m, eye centres ahead of the head's centre
-    eye_spacing: float = 0.20  # m, between the eye centres, across the head
-    density: float = WATER_DENSITY  # kg/m^3, of every part
-    joint_range: float = 60.0  # deg, each hinge's limit either way
-    motor_time_constant: float = 0.008  # s, each velocity servo's response time (sets its gain)
-    motor_torque: float = 20.0  # N m, the servo's torque limit
-    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+    ), metadata={"unit": "m", "valid": "2-17 boxes of three lengths > 0",
+                 "doc": "(length along x, thickness along y, width along z) of each box, head "
+                        "first"})
+    eye_radius: float = field(default=0.03, metadata={
+        "unit": "m", "valid": "> 0", "doc": "radius of the two equal sphere eyes"})
+    eye_forward: float = field(default=0.09, metadata={
+        "unit": "m", "valid": "a number", "doc": "eye centres ahead of the head's centre"})
+    eye_spacing: float = field(default=0.20, metadata={
+        "unit": "m", "valid": "> 0", "doc": "between the eye centres, across the head"})
+    density: float = field(default=WATER_DENSITY, metadata={
+        "unit": "kg/m^3", "valid": "> 0", "doc": "of every part"})
+    joint_range: float = field(default=60.0, metadata={
+        "unit": "deg", "valid": "(0, 180]", "doc": "each hinge's limit either way"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0",
+        "doc": "each velocity servo's response time (sets its gain: kv = I / tau)"})
+    motor_torque: float = field(default=20.0, metadata={
+        "unit": "N m", "valid": "> 0", "doc": "the servo's torque limit"})
+    substeps: int | None = field(default=None, metadata={
+        "unit": "-", "valid": "1-64, or unset",
+        "doc": "physics steps per control step; unset: physics.substeps"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "segments", check_boxes(self.segments, 2, "flatfish"))

@@ -208,12 +208,23 @@ def check_file(path: Path) -> CreatureFile:
 @dataclass(frozen=True)
 class MjcfCreature(BodyPlan):
     kind: ClassVar[str] = "mjcf"
-    path: str = field(default="", compare=False)  # the MJCF file (absolute once loaded)
-    sha256: str | None = None  # of the file; when given, the file must still have it
-    keep_gains: bool = False  # keep the file's kv instead of the servo rule's
-    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
-    motor_torque: float = 20.0  # N m, for servos whose force range the file leaves open
-    substeps: int | None = None  # physics steps per control step; None: physics.substeps
+    path: str = field(default="", compare=False, metadata={
+        "unit": "-", "valid": "an MJCF creature file (relative to the config file's folder)",
+        "doc": "the creature's MJCF file (absolute once loaded)"})
+    sha256: str | None = field(default=None, metadata={
+        "unit": "-", "valid": "a SHA-256 in hex, or unset",
+        "doc": "of the file and its meshes; when given, the file must still have it (a run "
+               "directory records it)"})
+    keep_gains: bool = field(default=False, metadata={
+        "unit": "-", "doc": "keep the file's kv instead of the servo rule's"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0", "doc": "each servo's response time (kv = I / tau)"})
+    motor_torque: float = field(default=20.0, metadata={
+        "unit": "N m", "valid": "> 0",
+        "doc": "the torque limit of servos whose force range the file leaves open"})
+    substeps: int | None = field(default=None, metadata={
+        "unit": "-", "valid": "1-64, or unset",
+        "doc": "physics steps per control step; unset: physics.substeps"})
 
     def __post_init__(self) -> None:
         if not isinstance(self.path, str) or not self.path:

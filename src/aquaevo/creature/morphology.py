@@ -10,14 +10,17 @@ default): the creature as the ``[creature]`` table gives it, as for any creature
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from aquaevo.creature.chain import ChainDesign, ChainGenome
 
 
 @dataclass(frozen=True)
 class MorphologySettings:
-    evolve: bool = False
+    evolve: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the body evolves with its brain (needs [creature] kind = \"chain\", "
+                            "whose keys give the body genes' bounds); false: the creature as "
+                            "[creature] gives it"})
 
     def __post_init__(self) -> None:
         if not isinstance(self.evolve, bool):

@@ -15,7 +15,7 @@ justified in docs/swimmers.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import mujoco
@@ -44,26 +44,45 @@ def _three(name: str, value) -> tuple[float, float, float]:
 @dataclass(frozen=True)
 class RayDesign(BodyPlan):
     kind: ClassVar[str] = "ray"
-    body: tuple[float, float, float] = (0.45, 0.06, 0.26)  # m: length x, height y, width z
-    fin: tuple[float, float, float] = (0.36, 0.01, 0.30)  # m: chord x, thickness y, span z
-    fin_split: float = 0.4  # the front part's share of the fin's chord
-    flap_range: float = 40.0  # deg, either way, about the body's long axis at the fin's root
-    bend_range: float = 40.0  # deg, either way, the rear part about the span behind the front
-    # "passive": no servo, a torsional spring whose stiffness gives the rear part the natural
-    # frequency bend_frequency about its hinge (its own inertia, k = I (2 pi f)^2): a flexible
-    # fin, whose chordwise wave the flap alone drives (docs/swimmers.md, "The ray": the evolved
-    # rays reach the light on more seeds than with "active", a servo on each bend)
-    bend: str = "passive"
-    bend_frequency: float = 3.0  # Hz (bend = "passive" only)
-    eye_radius: float = 0.02  # m
-    ballast: float = 0.5  # the body's ventral half is (1 + b) x density, its dorsal (1 - b) x
-    density: float = WATER_DENSITY  # kg/m^3, mean density of every part
-    motor_time_constant: float = 0.008  # s (the servo rule: kv = I / tau)
-    motor_torque: float = 20.0  # N m
-    # physics steps per control step (None: physics.substeps); docs/swimmers.md, "The ray": 4
-    # (1/240 s): at 1/180 s the paper water's seed-2 elite, its fins riding their stops, failed
-    # the convergence criterion (+5.1 % at dt/2), and scored within 1 % of itself from 1/240 s on
-    substeps: int | None = 4
+    body: tuple[float, float, float] = field(default=(0.45, 0.06, 0.26), metadata={
+        "unit": "m", "valid": "three lengths > 0", "doc": "length x, height y, width z"})
+    fin: tuple[float, float, float] = field(default=(0.36, 0.01, 0.30), metadata={
+        "unit": "m", "valid": "three lengths > 0, the chord within the body's length, the "
+                              "thickness within its height",
+        "doc": "each pectoral fin: chord x, thickness y, span z"})
+    fin_split: float = field(default=0.4, metadata={
+        "unit": "-", "valid": "[0.1, 0.9]", "doc": "the front part's share of the fin's chord"})
+    flap_range: float = field(default=40.0, metadata={
+        "unit": "deg", "valid": "(0, 90]",
+        "doc": "the flap's limit either way, about the body's long axis at the fin's root"})
+    bend_range: float = field(default=40.0, metadata={
+        "unit": "deg", "valid": "(0, 90]",
+        "doc": "the rear part's limit either way, about the span behind the front part"})
+    bend: str = field(default="passive", metadata={
+        "unit": "-", "valid": '"passive" or "active"',
+        "doc": "passive: no servo, a torsional spring whose stiffness gives the rear part the "
+               "natural frequency bend_frequency about its hinge (its own inertia, k = I (2 pi "
+               "f)^2): a flexible fin, whose chordwise wave the flap alone drives; active: a "
+               "servo on each bend"})
+    bend_frequency: float = field(default=3.0, metadata={
+        "unit": "Hz", "valid": "> 0", "doc": "the passive bend's natural frequency (bend = "
+                                             "\"passive\" only)"})
+    eye_radius: float = field(default=0.02, metadata={
+        "unit": "m", "valid": "> 0, at most 0.15 x the body's length",
+        "doc": "radius of the two sphere eyes"})
+    ballast: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "[0, 1)",
+        "doc": "b: the body's ventral half is (1 + b) x density, its dorsal (1 - b) x"})
+    density: float = field(default=WATER_DENSITY, metadata={
+        "unit": "kg/m^3", "valid": "> 0", "doc": "mean density of every part"})
+    motor_time_constant: float = field(default=0.008, metadata={
+        "unit": "s", "valid": "> 0", "doc": "each servo's response time (kv = I / tau)"})
+    motor_torque: float = field(default=20.0, metadata={
+        "unit": "N m", "valid": "> 0", "doc": "the servos' torque limit"})
+    substeps: int | None = field(default=4, metadata={
+        "unit": "-", "valid": "1-64, or unset (physics.substeps)",
+        "doc": "physics steps per control step: 4 (1/240 s), at which the ray's evolved gaits, "
+               "its fins riding their stops, meet the timestep convergence criterion"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "body", _three("body", self.body))

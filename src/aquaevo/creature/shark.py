@@ -8,7 +8,7 @@ dive it. Every dimension is justified in docs/swimmers.md.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import mujoco
@@ -22,16 +22,23 @@ SIDES = (("left", -1.0), ("right", 1.0))  # eye_left is on the -z flank (add_cha
 @dataclass(frozen=True)
 class SharkDesign(FishDesign):
     kind: ClassVar[str] = "shark"
-    # each pectoral fin, a plate (chord along x, thickness along y, span along z), m
-    fin: tuple[float, float, float] = (0.10, 0.008, 0.22)
-    # its root's position on the fore-body, from the fore-body's centre: forward (x, negative:
-    # behind it) and up (y, negative: below it), m
-    fin_forward: float = 0.10
-    fin_up: float = -0.03
-    fin_range: float = 45.0  # deg, either way, about the lateral axis at the fin's quarter chord
-    # the fish's ballast (its fore-body's ventral half (1 + b) x density, its dorsal (1 - b) x),
-    # lighter, so that the fins can pitch it (docs/swimmers.md, "The shark")
-    ballast: float = 0.3
+    fin: tuple[float, float, float] = field(default=(0.10, 0.008, 0.22), metadata={
+        "unit": "m", "valid": "three lengths > 0, fitting on the fore-body's flank",
+        "doc": "each pectoral fin, a plate: (chord along x, thickness along y, span along z)"})
+    fin_forward: float = field(default=0.10, metadata={
+        "unit": "m", "valid": "the fin's root on the fore-body's flank, clear of the eye",
+        "doc": "the fin root's position forward of the fore-body's centre (negative: behind "
+               "it)"})
+    fin_up: float = field(default=-0.03, metadata={
+        "unit": "m", "valid": "the fin's root on the fore-body's flank, clear of the eye",
+        "doc": "the fin root's position above the fore-body's centre (negative: below it)"})
+    fin_range: float = field(default=45.0, metadata={
+        "unit": "deg", "valid": "(0, 90]",
+        "doc": "the fin's limit either way, about the lateral axis at its quarter chord"})
+    ballast: float = field(default=0.3, metadata={
+        "unit": "-", "valid": "[0, 1)",
+        "doc": "b: the fore-body's ventral half is (1 + b) x density, its dorsal (1 - b) x; "
+               "lighter than the fish's, so that the fins can pitch it"})
 
     def __post_init__(self) -> None:
         super().__post_init__()

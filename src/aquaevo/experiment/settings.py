@@ -32,13 +32,18 @@ from aquaevo.water.config import WaterConfig
 
 @dataclass(frozen=True)
 class RunOptions:
-    seed: int = 0  # seeds the optimizer's random generator (and the training lights')
-    generations: int = 500  # generations evaluated (one history row each)
-    # when the elite fails the timestep convergence criterion at the end of the run, the best of
-    # up to this many other genomes (the last generation's; map-elites: the archive's elites)
-    # that passes it becomes the elite (convergence.json says which); 0: the elite is kept, with
-    # a warning. A run whose elite passes is not touched.
-    converged_candidates: int = 16
+    seed: int = field(default=0, metadata={
+        "unit": "-", "valid": ">= 0",
+        "doc": "seeds the optimizer's random generator (and the training lights')"})
+    generations: int = field(default=500, metadata={
+        "unit": "-", "valid": ">= 1", "doc": "generations evaluated (one history row each)"})
+    converged_candidates: int = field(default=16, metadata={
+        "unit": "-", "valid": ">= 0",
+        "doc": "when the elite fails the timestep convergence criterion at the end of the run, "
+               "the best of up to this many other genomes (the last generation's; map-elites: "
+               "the archive's elites) that passes it becomes the elite (convergence.json says "
+               "which); 0: the elite is kept, with a warning. A run whose elite passes is not "
+               "touched"})
 
     def __post_init__(self) -> None:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

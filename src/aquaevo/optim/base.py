@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,9 +31,11 @@ SECTION = {"ga": "ga", "cmaes": "cmaes", "sep-cmaes": "cmaes", "nevergrad": "nev
 
 @dataclass(frozen=True)
 class OptimizerSettings:
-    # ga (the paper's), cmaes, sep-cmaes (pycma), nevergrad, or map-elites (pyribs: a map of
-    # body plans, for bodies that evolve)
-    kind: str = "ga"
+    kind: str = field(default="ga", metadata={
+        "unit": "-", "valid": '"ga", "cmaes", "sep-cmaes", "nevergrad" or "map-elites"',
+        "doc": "the optimizer: ga (the paper's), cmaes or sep-cmaes (pycma), nevergrad, or "
+               "map-elites (pyribs: a map of body plans, for bodies that evolve); its settings "
+               "are the section of its name (both CMA kinds: [cmaes])"})
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:

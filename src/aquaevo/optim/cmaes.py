@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import pickle
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,13 +35,21 @@ MAX_FULL_GENES = 2500
 
 @dataclass(frozen=True)
 class CMAESSettings:
-    sigma0: float = 0.5  # initial step size (the GA's init_sigma)
-    population: int | None = None  # lambda; None: pycma's 4 + 3 ln(n)
-    restarts: int = 0  # IPOP restarts (0 = none)
-    incpopsize: float = 2.0  # population factor at each restart
-    init_sigma: float = 0.5  # the initial mean: weights N(0, init_sigma^2), phases U[0, 2 pi)
-    init_best_of: int = 1  # > 1: generation 0 is that many draws of the initial distribution,
-    # and the strategy starts at the best of them (1: at one draw)
+    sigma0: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "> 0", "doc": "initial step size (as the GA's init_sigma)"})
+    population: int | None = field(default=None, metadata={
+        "unit": "-", "valid": ">= 2, or unset", "doc": "lambda; unset: pycma's 4 + 3 ln(n)"})
+    restarts: int = field(default=0, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "IPOP restarts (0: none)"})
+    incpopsize: float = field(default=2.0, metadata={
+        "unit": "-", "valid": ">= 1", "doc": "population factor at each restart"})
+    init_sigma: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "> 0",
+        "doc": "the initial mean: weights N(0, init_sigma^2), phases U[0, 2 pi)"})
+    init_best_of: int = field(default=1, metadata={
+        "unit": "-", "valid": ">= 1",
+        "doc": "> 1: generation 0 is that many draws of the initial distribution, and the "
+               "strategy starts at the best of them (1: at one draw)"})
 
     def __post_init__(self) -> None:
         for name in ("sigma0", "init_sigma", "incpopsize"):

@@ -21,7 +21,7 @@ A NaN or infinite fitness ranks last and never becomes the best.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -30,15 +30,26 @@ from aquaevo.optim.base import BestTracker, Sampler, check_fitness
 
 @dataclass(frozen=True)
 class GASettings:
-    population: int = 20  # individuals per generation
-    elite: int = 5  # best kept unchanged
-    parents: int = 5  # best copied into the children
-    random: int = 5  # worst replaced by new random individuals
-    crossover_rate: float = 0.9  # per pair of children
-    mutation_rate: float = 0.05  # per gene of a child
-    blx_alpha: float = 0.5  # BLX-alpha's extension of the parents' interval
-    mutation_sigma: float = 0.2  # standard deviation of a gene's Gaussian mutation
-    init_sigma: float = 0.5  # standard deviation of the initial weights
+    population: int = field(default=20, metadata={
+        "unit": "-", "valid": ">= elite + random, >= 1", "doc": "individuals per generation"})
+    elite: int = field(default=5, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "the best, kept unchanged"})
+    parents: int = field(default=5, metadata={
+        "unit": "-", "valid": "1 to population (0 only without children)",
+        "doc": "the best, whose genes make the children"})
+    random: int = field(default=5, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "the worst, replaced by new random individuals"})
+    crossover_rate: float = field(default=0.9, metadata={
+        "unit": "-", "valid": "[0, 1]", "doc": "probability of crossover, per pair of children"})
+    mutation_rate: float = field(default=0.05, metadata={
+        "unit": "-", "valid": "[0, 1]", "doc": "probability of mutation, per gene of a child"})
+    blx_alpha: float = field(default=0.5, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "BLX-alpha's extension of the parents' interval"})
+    mutation_sigma: float = field(default=0.2, metadata={
+        "unit": "-", "valid": ">= 0",
+        "doc": "standard deviation of a gene's Gaussian mutation"})
+    init_sigma: float = field(default=0.5, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "standard deviation of the initial weights"})
 
     def __post_init__(self) -> None:
         for name in ("population", "elite", "parents", "random"):

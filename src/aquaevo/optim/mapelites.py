@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import pickle
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,29 +41,52 @@ RANGES = {"fineness": "fineness_range", "bending_share": "bending_range",
 
 @dataclass(frozen=True)
 class MapElitesSettings:
-    population: int = 20  # genomes a generation, split evenly among the emitters
-    emitters: int = 2
-    sigma0: float = 0.3  # each emitter's initial step size
-    es: str = "sep_cma_es"  # the emitters' evolution strategy: sep_cma_es or lm_ma_es
-    ranker: str = "2imp"  # CMA-ME's: improvement of the archive, new cells first
-    cells: tuple[int, int] = (10, 10)  # the grid, along the first and the second descriptor
-    # the archive's two axes (aquaevo.creature.morphology.descriptor_values): the body's shape,
-    # fineness and bending_share, or its plan, segments and vertical_share
-    descriptors: tuple[str, str] = ("fineness", "bending_share")
-    # each descriptor's range (a body outside is put in the nearest edge cell)
-    fineness_range: tuple[float, float] = (2.0, 26.0)
-    bending_range: tuple[float, float] = (0.0, 1.0)
-    segments_range: tuple[float, float] = (1.5, 8.5)  # 7 cells: one a number of segments
-    # (-0.1, 1.1): five cells of 0.24 centred on 0.02 ... 0.98, none of whose edges a share of
-    # 2-8 joints can fall on (0.14 against 1/7, 0.38 against 3/8, 0.62, 0.86 against 6/7)
-    vertical_range: tuple[float, float] = (-0.1, 1.1)
-    # genomes a generation (out of population) that mutate the archive's elites; 0: none
-    mutation_batch: int = 0
-    mutation_sigma: float = 1.0  # the body genes' step (a gene's unit: tanh's argument)
-    mutation_brain_sigma: float = 0.0  # the brain genes' step; 0: the elite's brain kept
-    # a genome that would enter the archive is first re-simulated at dt/2, and kept out of it
-    # (told as diverged) when its fitness changes by more than the convergence criterion's 3 %
-    screen_half_dt: bool = False
+    population: int = field(default=20, metadata={
+        "unit": "-", "valid": ">= 1; population - mutation_batch a multiple of emitters",
+        "doc": "genomes a generation, split evenly among the emitters"})
+    emitters: int = field(default=2, metadata={
+        "unit": "-", "valid": ">= 1", "doc": "pyribs emitters"})
+    sigma0: float = field(default=0.3, metadata={
+        "unit": "-", "valid": "> 0", "doc": "each emitter's initial step size"})
+    es: str = field(default="sep_cma_es", metadata={
+        "unit": "-", "valid": '"sep_cma_es" or "lm_ma_es"',
+        "doc": "the emitters' evolution strategy"})
+    ranker: str = field(default="2imp", metadata={
+        "unit": "-", "valid": '"2imp", "imp", "obj", "2obj", "rd" or "2rd"',
+        "doc": "the emitters' pyribs ranker (2imp, CMA-ME's: improvement of the archive, new "
+               "cells first)"})
+    cells: tuple[int, int] = field(default=(10, 10), metadata={
+        "unit": "-", "valid": "two integers >= 1",
+        "doc": "the grid's cells along the first and the second descriptor"})
+    descriptors: tuple[str, str] = field(default=("fineness", "bending_share"), metadata={
+        "unit": "-", "valid": 'two of "fineness", "bending_share", "segments", "vertical_share"',
+        "doc": "the archive's two axes: the body's shape (fineness, bending_share) or its plan "
+               "(segments, vertical_share)"})
+    fineness_range: tuple[float, float] = field(default=(2.0, 26.0), metadata={
+        "unit": "-", "valid": "[lo, hi], lo < hi",
+        "doc": "the fineness axis's range (a body outside is put in the nearest edge cell)"})
+    bending_range: tuple[float, float] = field(default=(0.0, 1.0), metadata={
+        "unit": "-", "valid": "[lo, hi], lo < hi", "doc": "the bending_share axis's range"})
+    segments_range: tuple[float, float] = field(default=(1.5, 8.5), metadata={
+        "unit": "-", "valid": "[lo, hi], lo < hi",
+        "doc": "the segments axis's range (7 cells: one a number of segments)"})
+    vertical_range: tuple[float, float] = field(default=(-0.1, 1.1), metadata={
+        "unit": "-", "valid": "[lo, hi], lo < hi",
+        "doc": "the vertical_share axis's range: five cells of 0.24 centred on 0.02 ... 0.98, "
+               "none of whose edges a share of 2-8 joints can fall on"})
+    mutation_batch: int = field(default=0, metadata={
+        "unit": "-", "valid": "0 to population - 1",
+        "doc": "genomes a generation (out of population) that mutate the archive's elites; 0: "
+               "none"})
+    mutation_sigma: float = field(default=1.0, metadata={
+        "unit": "-", "valid": "> 0",
+        "doc": "the body genes' step (a gene's unit: tanh's argument)"})
+    mutation_brain_sigma: float = field(default=0.0, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "the brain genes' step; 0: the elite's brain kept"})
+    screen_half_dt: bool = field(default=False, metadata={
+        "unit": "-", "doc": "a genome that would enter the archive is first re-simulated at dt/2, "
+                            "and kept out of it (told as diverged) when its fitness changes by "
+                            "more than the convergence criterion's 3 %"})
 
     def __post_init__(self) -> None:
         for name in ("population", "emitters"):

@@ -22,7 +22,7 @@ import io
 import math
 import pickle
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,9 +31,14 @@ from aquaevo.optim.base import BestTracker, check_fitness
 
 @dataclass(frozen=True)
 class NevergradSettings:
-    optimizer: str = "DE"  # a name of nevergrad.optimizers.registry
-    population: int = 30  # candidates a generation (nevergrad's num_workers)
-    sigma: float = 0.5  # the parametrization's mutation scale (the GA's init_sigma)
+    optimizer: str = field(default="DE", metadata={
+        "unit": "-", "valid": "a name of nevergrad.optimizers.registry",
+        "doc": "nevergrad's optimizer"})
+    population: int = field(default=30, metadata={
+        "unit": "-", "valid": ">= 1", "doc": "candidates a generation (nevergrad's num_workers)"})
+    sigma: float = field(default=0.5, metadata={
+        "unit": "-", "valid": "> 0",
+        "doc": "the parametrization's mutation scale (as the GA's init_sigma)"})
 
     def __post_init__(self) -> None:
         if not isinstance(self.optimizer, str) or not self.optimizer:

@@ -9,7 +9,7 @@ physics steps of ``control_dt / substeps``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 
@@ -18,9 +18,16 @@ INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
 
 @dataclass(frozen=True)
 class PhysicsSettings:
-    control_dt: float = 1.0 / 60.0  # s, one step of the paper (one controller update)
-    substeps: int = 2  # physics steps per control step (dt = 1/120 s)
-    integrator: str = "rk4"  # one of INTEGRATORS (rk4: see docs/creature.md, "The timestep")
+    control_dt: float = field(default=1.0 / 60.0, metadata={
+        "unit": "s", "valid": "in (0, 1)",
+        "doc": "one step of the paper: one controller update"})
+    substeps: int = field(default=2, metadata={
+        "unit": "-", "valid": ">= 1",
+        "doc": "physics steps per control step (2: dt = 1/120 s); a creature with its own "
+               "substeps overrides it"})
+    integrator: str = field(default="rk4", metadata={
+        "unit": "-", "valid": '"euler", "implicitfast", "implicit" or "rk4"',
+        "doc": "MuJoCo's integrator"})
 
     def __post_init__(self) -> None:
         if isinstance(self.control_dt, bool) or not isinstance(self.control_dt, int | float) or \

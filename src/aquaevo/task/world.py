@@ -39,17 +39,33 @@ def _vec3(value, name: str) -> tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class TaskSettings:
-    start: tuple[float, float, float] = (0.0, 5.0, 0.0)  # m, the head's centre at t = 0
-    light: tuple[float, float, float] = (5.5, 5.0, 0.0)  # m
-    steps: int = 900  # control steps per episode (15 s at 1/60 s)
-    bottom_contact: bool = False  # the creature collides with the bottom (costs 2x per step)
-    # training over many lights (docs/phototaxis.md): K = n_lights drawn lights (0: the single
-    # task.light), or a fixed list; their distribution (also the held-out test's)
-    n_lights: int = 0
-    light_distance_m: tuple[float, float] = (2.0, 4.0)  # m from the start, uniform
-    light_elevation_deg: float = 30.0  # uniform in angle within +-this
-    resample_lights: bool = False  # draw the K lights anew every generation
-    lights: tuple[tuple[float, float, float], ...] | None = None  # a fixed list instead
+    start: tuple[float, float, float] = field(default=(0.0, 5.0, 0.0), metadata={
+        "unit": "m", "valid": "x, y, z (y up, the bottom at y = 0)",
+        "doc": "the head's centre at t = 0"})
+    light: tuple[float, float, float] = field(default=(5.5, 5.0, 0.0), metadata={
+        "unit": "m", "valid": "x, y, z", "doc": "the light that fitness, eq. (4), measures to"})
+    steps: int = field(default=900, metadata={
+        "unit": "-", "valid": ">= 1", "doc": "control steps per episode (900: 15 s at 1/60 s)"})
+    bottom_contact: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the creature collides with the bottom (costs twice as much per "
+                            "step)"})
+    n_lights: int = field(default=0, metadata={
+        "unit": "-", "valid": "0-1024; excludes task.lights",
+        "doc": "training over many lights: each genome is scored on K = n_lights lights drawn "
+               "from the distribution below (also the held-out test's); 0: the single "
+               "task.light"})
+    light_distance_m: tuple[float, float] = field(default=(2.0, 4.0), metadata={
+        "unit": "m", "valid": "[lo, hi], 0 < lo <= hi, lo beyond the creature's length",
+        "doc": "a drawn light's distance from the start, uniform in [lo, hi]"})
+    light_elevation_deg: float = field(default=30.0, metadata={
+        "unit": "deg", "valid": "0-90, no light at or below the bottom",
+        "doc": "a drawn light's elevation, uniform in angle within +-this"})
+    resample_lights: bool = field(default=False, metadata={
+        "unit": "-", "doc": "draw the K lights anew every generation (false: once per run)"})
+    lights: tuple[tuple[float, float, float], ...] | None = field(default=None, metadata={
+        "unit": "m", "valid": "a list of [x, y, z] above the bottom, beyond the creature's "
+                             "length; excludes task.n_lights",
+        "doc": "a fixed list of training lights instead of drawn ones; unset: none"})
 
     def __post_init__(self) -> None:
         if not isinstance(self.bottom_contact, bool):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 PLUGIN_NAME = "aquaevo.water"
@@ -23,24 +23,36 @@ class WaterConfig:
     is a key here.
     """
 
-    density: float = 998.203  # kg/m^3, rho of eqs. (1) and (2)
-    cd_sphere: float = 0.47  # drag coefficient of sphere geoms
-    cd_box: float = 1.50  # drag coefficient of box geoms
-    cd_mesh: float = 2.10  # drag coefficient of mesh geoms
-    drag: str = "pressure"  # "pressure" (along the face normal) or "projected" (along -u)
-    exclude_groups: tuple[int, ...] = ()  # geom groups that feel no water at all
-    # C_f of the skin friction, a tangential stress 1/2 rho C_f |u_t| u_t on every face element
-    # of boxes and meshes (0: none, the paper's water; docs/water.md, "Skin friction")
-    skin_friction: float = 0.0
-    # the parts of faces covered by another box of the same creature at rest feel no water
-    # (false: every face meets the water, the paper's; docs/water.md, "Occlusion")
-    occlusion: bool = False
-    # every body carries the water's added mass and inertia of its geoms, with the Kirchhoff
-    # forces (false: none, the paper's; docs/water.md, "Added mass"); needs the Newton or CG solver
-    added_mass: bool = False
-    # every box's trailing edges shed the water's lateral momentum into the wake: Lighthill's
-    # reactive thrust, a slender fin's lift (false: none, the paper's; docs/water.md, "Shedding")
-    shedding: bool = False
+    density: float = field(default=998.203, metadata={
+        "unit": "kg/m^3", "valid": ">= 0", "doc": "rho of eqs. (1) and (2)"})
+    cd_sphere: float = field(default=0.47, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "drag coefficient of sphere geoms"})
+    cd_box: float = field(default=1.50, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "drag coefficient of box geoms"})
+    cd_mesh: float = field(default=2.10, metadata={
+        "unit": "-", "valid": ">= 0", "doc": "drag coefficient of mesh geoms"})
+    drag: str = field(default="pressure", metadata={
+        "unit": "-", "valid": '"pressure" or "projected"',
+        "doc": "the drag law's direction: along the face normal (pressure) or along -u "
+               "(projected)"})
+    exclude_groups: tuple[int, ...] = field(default=(), metadata={
+        "unit": "-", "valid": "geom groups, integers 0-30",
+        "doc": "geom groups that feel no water at all"})
+    skin_friction: float = field(default=0.0, metadata={
+        "unit": "-", "valid": ">= 0",
+        "doc": "C_f of the skin friction, a tangential stress 1/2 rho C_f |u_t| u_t on every "
+               "face element of boxes and meshes (0: none, the paper's water)"})
+    occlusion: bool = field(default=False, metadata={
+        "unit": "-", "doc": "the parts of faces covered by another box of the same creature at "
+                            "rest feel no water (false: every face meets the water, the paper's)"})
+    added_mass: bool = field(default=False, metadata={
+        "unit": "-", "doc": "every body carries the water's added mass and inertia of its geoms, "
+                            "with the Kirchhoff forces (false: none, the paper's); needs the "
+                            "Newton or CG solver"})
+    shedding: bool = field(default=False, metadata={
+        "unit": "-", "doc": "every box's trailing edges shed the water's lateral momentum into "
+                            "the wake: Lighthill's reactive thrust, a slender fin's lift (false: "
+                            "none, the paper's)"})
 
     def __post_init__(self) -> None:
         for name in ("density", "cd_sphere", "cd_box", "cd_mesh", "skin_friction"):
