@@ -1,5 +1,6 @@
-"""The build: aquaevo's version, its compiled MuJoCo plugins (found and registered) and the
-fingerprint of the code that computes.
+"""The build: aquaevo's version, its compiled MuJoCo plugins (found and registered), the
+functions they export (the water's per-body wrenches) and the fingerprint of the code that
+computes.
 
 The bottom of the package: it imports nothing of aquaevo, and everything may import it."""
 
@@ -12,6 +13,7 @@ import threading
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -39,6 +41,27 @@ def load_plugins() -> tuple[Path, ...]:
     for path in paths:
         mujoco.mj_loadPluginLibrary(str(path))
     return paths
+
+
+@functools.cache
+def _water_wrenches_function():
+    """The water library's exported ``aq_water_wrenches`` (wrench.c), with its C signature."""
+    load_plugins()  # (the same file, so ctypes gets the library MuJoCo already holds)
+    fn = ctypes.CDLL(str(plugin_library_path("water"))).aq_water_wrenches
+    fn.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+    fn.restype = ctypes.c_int
+    return fn
+
+
+def plugin_wrenches(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Each body's water wrench, (nbody, 6): force (N) and torque (N m) about the body's centre of
+    mass ``data.xipos``, world frame, as the ``aquaevo.water`` plugin applies them at ``data``'s
+    state (its own C code; the added mass's forces apart), summed over its instances; zeros where
+    the model has none. ``data`` must hold positions and velocities (mj_forward); nothing in it is
+    written. The NumPy twin is ``aquaevo.water.reference_wrenches``."""
+    out = np.zeros((model.nbody, 6))
+    _water_wrenches_function()(model._address, data._address, out.ctypes.data)
+    return out
 
 
 @functools.cache

@@ -7,15 +7,18 @@ it unchanged.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from tqdm import tqdm
 
 from aquaevo.brain.reference import state_slices
 from aquaevo.creature.base import rest_geometry
 from aquaevo.evaluate.local import check_genomes, light_mocap, warned
 from aquaevo.task.world import EpisodeSettings, World, build_world
+from aquaevo.water import plugin_wrenches
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,8 @@ class Recording:
     positive_work: np.ndarray  # (T,) J, sum over physics steps so far of max(0, servo power) dt
     mass: float  # kg, the creature's
     water_force: np.ndarray | None = None  # (T, nbody, 3) N, the water's force on each body
+    water_torque: np.ndarray | None = None  # (T, nbody, 3) N m, its torque about each body's
+    # centre of mass (both world frame; the added mass's forces apart)
     outputs: np.ndarray | None = None  # (T, 2 nact): the network's raw outputs at each control
     # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
     inputs: np.ndarray | None = None  # (T, n_in): the network's inputs at each control step (as
@@ -54,11 +59,13 @@ class Recording:
 
 
 def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
-           world: World | None = None, water_forces: bool = False, light=None) -> Recording:
+           world: World | None = None, water_forces: bool = False, light=None,
+           progress: bool = False) -> Recording:
     """Re-simulate one genome with the same model and steps as evaluation, reading the state at
     every control step (extra mj_forward calls leave the episode unchanged: the brain commits its
-    state only when a step is taken). ``water_forces`` adds each body's water force (from the
-    NumPy twin of the plugin, equal to it to 1e-12)."""
+    state only when a step is taken). ``water_forces`` adds each body's water force and torque,
+    the plugin's own (``aquaevo.water.plugin_wrenches`` at that mj_forward's state: what it
+    applies there). ``progress`` shows a bar over the control steps on stderr."""
     world = world or build_world(settings)
     s = world.settings
     model, data = world.model, mujoco.MjData(world.model)
@@ -79,7 +86,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     out = {k: [] for k in ("time", "body_pos", "body_quat", "sensor_pos", "joint_angle",
                            "joint_speed", "target", "R", "Omega", "command", "com", "tip",
                            "positive_work", "outputs", "inputs", "wave_angle")}
-    forces = []
+    wrenches = []
     root = bodies[0]
     if s.creature.tip_site is not None:
         site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s.creature.tip_site)
@@ -93,7 +100,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
             b = rest["rear_body"]
             return data.xpos[b] + data.xmat[b].reshape(3, 3) @ rest["rear_point"]
     work = 0.0
-    for t in range(T):
+    for t in tqdm(range(T), desc="recording", unit="step", file=sys.stderr, disable=not progress):
         mujoco.mj_forward(model, data)
         out["com"].append(data.subtree_com[root].copy())
         out["tip"].append(tip())
@@ -114,9 +121,7 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
         out["inputs"].append(st[sl["inputs"]].copy())
         out["command"].append(data.ctrl[:n].copy())
         if water_forces:
-            from aquaevo.water.reference import reference_wrenches
-
-            forces.append(reference_wrenches(model, data, s.water)[bodies, :3])
+            wrenches.append(plugin_wrenches(model, data)[bodies])
         if t < T - 1:
             for k in range(s.physics.substeps):
                 if k:
@@ -127,7 +132,9 @@ def record(genome: np.ndarray, settings: EpisodeSettings | None = None, *,
     st = data.plugin_state[world.brain_state]
     diverged = bool(st[sl["diverged"]]) or warned(data)
     out["wave_angle"] = out["wave_angle"] if wave_qadr is not None else None
+    wrench = np.array(wrenches) if water_forces else None
     return Recording(**{k: None if v is None else np.array(v) for k, v in out.items()},
                      fitness=float("inf") if diverged else float(st[sl["fitness"]]),
                      diverged=diverged, body_names=names, mass=float(model.body_subtreemass[root]),
-                     water_force=np.array(forces) if water_forces else None)
+                     water_force=None if wrench is None else wrench[..., :3],
+                     water_torque=None if wrench is None else wrench[..., 3:])

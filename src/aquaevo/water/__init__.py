@@ -2,7 +2,8 @@
 
 - :class:`WaterConfig`: the plugin's settings (its config keys), validated.
 - :func:`add_water`, :func:`add_water_to_xml`: put the water into an ``MjSpec`` or an MJCF string.
-- :func:`reference_wrenches`: the NumPy twin of the plugin's equations.
+- :func:`plugin_wrenches`: each body's wrench as the plugin applies it at a state (its C code);
+  :func:`reference_wrenches`: the NumPy twin of the plugin's equations.
 - ``checks`` (closed-form answers of ``aquaevo validate``), ``stability`` (the timestep limits of
   thin plates).
 
@@ -10,6 +11,7 @@ A part, usable on its own in any MJCF: imports only the physics settings and the
 (``aquaevo.physics``, ``aquaevo._native``), never the creatures, the task or evolution.
 """
 
+from aquaevo._native import plugin_wrenches
 from aquaevo.water.config import PLUGIN_NAME, WaterConfig
 from aquaevo.water.mjcf import add_water, add_water_to_xml
 from aquaevo.water.reference import reference_qfrc, reference_wrenches
@@ -19,6 +21,7 @@ __all__ = [
     "WaterConfig",
     "add_water",
     "add_water_to_xml",
+    "plugin_wrenches",
     "reference_qfrc",
     "reference_wrenches",
 ]

@@ -24,8 +24,6 @@
 #include "vec3.h"
 #include "water.h"
 
-#define AQ_PLUGIN_NAME "aquaevo.water"
-
 static const char* const aq_attributes[] = {
   "density", "cd_sphere", "cd_box", "cd_mesh", "drag", "exclude_groups", "skin_friction",
   "occlusion", "added_mass", "shedding",
@@ -316,10 +314,10 @@ static void aq_geom_friction(const aqWater* W, const mjModel* m, const aqGeom* g
   }
 }
 
-// adds the geom's buoyancy, drag and skin friction into the body's force F and torque T about the
-// point ref
-static void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, const aqGeom* g,
-                           const mjtNum ref[3], int gravity_on, mjtNum F[3], mjtNum T[3]) {
+// adds the geom's buoyancy, drag, skin friction and shedding into the body's force F and torque T
+// about the point ref (world frame); reads d, writes nothing in it
+void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, const aqGeom* g,
+                    const mjtNum ref[3], int gravity_on, mjtNum F[3], mjtNum T[3]) {
   const mjtNum* xpos = d->geom_xpos + 3 * g->geom;
   const mjtNum* R = d->geom_xmat + 9 * g->geom;  // row-major: column j is the geom's axis j
   const mjtNum* size = m->geom_size + 3 * g->geom;

@@ -5,6 +5,8 @@
 
 #include <mujoco/mujoco.h>
 
+#define AQ_PLUGIN_NAME "aquaevo.water"
+
 enum { AQ_DRAG_PRESSURE = 0, AQ_DRAG_PROJECTED = 1 };
 
 typedef struct {
@@ -103,6 +105,15 @@ void aq_added_mass_geom(const mjModel* m, aqGeom* g, mjtNum density);
 void aq_added_mass_refuse_model(const mjModel* m);
 void aq_added_mass_refuse_simple(const mjModel* m, int body);
 void aq_added_mass(const mjModel* m, mjData* d, aqWater* W);
+
+// plugin.c: the geom's buoyancy, drag, skin friction and shedding (not its added mass) added into
+// the force F and the torque T about the point ref, world frame (what the plugin applies to its
+// body); gravity_on: m->opt.gravity acts (buoyancy)
+void aq_geom_wrench(const aqWater* W, const mjModel* m, const mjData* d, const aqGeom* g,
+                    const mjtNum ref[3], int gravity_on, mjtNum F[3], mjtNum T[3]);
+
+// wrench.c (exported): each body's water wrench at d's state, the plugin's own numbers
+int aq_water_wrenches(const mjModel* m, const mjData* d, mjtNum* out);
 
 // shedding.c: each box face's shed added mass per length (after the covers are found); the
 // trailing edges' force and torque (about the geom's origin), geom frame, added into Fl and Tl
