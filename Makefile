@@ -1,11 +1,13 @@
-# aquaevo: `make run` runs the experiment, `make test` runs the whole suite; both set up first.
+# aquaevo: `make run` runs the experiment, `make test` runs the whole suite and builds the docs;
+# both set up first.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.aquaevo-setup
+DOCS_STAMP := $(VENV)/.aquaevo-docs
 NATIVE := $(wildcard src/aquaevo/*/*.c src/aquaevo/*/*.h)
 
-.PHONY: setup run test lint bench wheel clean
+.PHONY: setup run test lint bench wheel clean docs picture
 
 setup: $(STAMP)
 
@@ -34,9 +36,26 @@ run: setup
 	  $(BIN)/aquaevo report $$out && \
 	  echo "open $$out/report.html (and $$out/replay.html) in a browser"
 
+# the docs extra's packages (pyproject.toml), pinned, beside the package (not reinstalling it)
+$(DOCS_STAMP): $(STAMP) pyproject.toml constraints.txt
+	$(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))\
+	  ['project']['optional-dependencies']['docs'], sep='\n')" > $(VENV)/docs-requirements.txt
+	$(BIN)/python -m pip install --quiet -c constraints.txt -r $(VENV)/docs-requirements.txt
+	touch $@
+
+# the site into docs/_build/html, read afresh (-E) with warnings as errors: a broken link or
+# reference, an undocumented config key or a notebook cell that raises fails it (docs/README.md)
+docs: $(DOCS_STAMP)
+	$(BIN)/sphinx-build -E -W --keep-going -n -q -c docs -b html . docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
+
+# docs/_static/swimmer.gif from a committed evolved run (docs/_ext/make_picture.py)
+picture: setup
+	$(BIN)/python docs/_ext/make_picture.py
+
 # the suite in two passes (pyproject.toml, markers): all but Ray's tests on two workers, then
-# Ray's alone
-test: setup
+# Ray's alone; and the docs
+test: setup docs
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest -n 2 -m "not ray"
 	$(BIN)/python -m pytest -m ray
