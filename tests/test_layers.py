@@ -75,9 +75,11 @@ def test_no_module_imports_the_package_root():
     assert offenders == []
 
 
-def test_at_most_three_modules_at_the_top_and_every_package_says_its_role():
+def test_four_modules_at_the_top_and_every_package_says_its_role():
+    """The top holds the package, the build, the Python API and the CLI; the rest is in
+    packages by role."""
     top = sorted(p.name for p in PACKAGE.glob("*.py"))
-    assert top == ["__init__.py", "_native.py", "cli.py"]
+    assert top == ["__init__.py", "_native.py", "api.py", "cli.py"]
     packages = [p for p in PACKAGE.rglob("__init__.py") if "vendor" not in p.parts]
     assert len(packages) >= 12
     for init in packages:

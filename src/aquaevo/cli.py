@@ -37,51 +37,29 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _overrides(args: argparse.Namespace) -> dict:
+    """The run flags given (``aquaevo.experiment.settings.OVERRIDES``)."""
+    from aquaevo.experiment.settings import OVERRIDES
+
+    return {k: getattr(args, k) for k in OVERRIDES if getattr(args, k, None) is not None}
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _evolve(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
     from aquaevo.evaluate.backend import Backend
     from aquaevo.experiment.errors import ClusterLost, RunError
+    from aquaevo.experiment.progress import fitness_unit
     from aquaevo.experiment.run import evolve
     from aquaevo.experiment.rundir import saved_settings
-    from aquaevo.experiment.settings import Settings, load_settings, replace_settings
-    from aquaevo.optim.base import SECTION
+    from aquaevo.experiment.settings import Settings, load_settings, with_overrides
 
-    flags = {"run": {}, "task": {}, "optimizer": {}}
-    if args.seed is not None:
-        flags["run"]["seed"] = args.seed
-    if args.generations is not None:
-        flags["run"]["generations"] = args.generations
-    if args.optimizer is not None:
-        flags["optimizer"]["kind"] = args.optimizer
-    if args.steps is not None:
-        flags["task"]["steps"] = args.steps
-
-    def with_flags(base):
-        """The flags over ``base``; ``--population`` is the chosen optimizer's."""
-        changes = dict(flags)
-        if args.population is not None:
-            section = SECTION[args.optimizer or base.optimizer.kind]
-            changes[section] = {"population": args.population}
-        return replace_settings(base, **changes)
-
-    def with_creature(base):
-        """``--creature`` wins over the config's [creature], whose other keys stay when it names
-        the same kind (for an MJCF file: all but its path)."""
-        if not args.creature:
-            return base
-        from dataclasses import replace
-
-        from aquaevo.creature import creature_named
-
-        chosen = creature_named(args.creature)
-        if chosen.kind != base.creature.kind:
-            return replace(base, creature=chosen)
-        if chosen.kind == "mjcf":
-            return replace(base, creature=replace(base.creature, path=chosen.path, sha256=None))
-        return base
-
+    flags = _overrides(args)
     run_dir = None
     try:
         backend = Backend(args.backend, args.ray_address, args.ray_actors)
@@ -91,14 +69,14 @@ def _evolve(args: argparse.Namespace) -> int:
                 raise RunError(f"--out {args.out} and --resume {args.resume} name different "
                                "directories")
             asked = None
-            if args.config or any(flags.values()) or args.creature or args.population:
+            if args.config or flags:
                 base = load_settings(args.config) if args.config else saved_settings(run_dir)
-                asked = with_flags(with_creature(base))
+                asked = with_overrides(base, **flags)
             summary = evolve(asked, run_dir, threads=args.threads, resume=True,
                              progress=not args.quiet, backend=backend)
         else:
             base = load_settings(args.config) if args.config else Settings()
-            settings = with_flags(with_creature(base))
+            settings = with_overrides(base, **flags)
             if args.out:
                 run_dir = Path(args.out)
             else:
@@ -117,17 +95,22 @@ def _evolve(args: argparse.Namespace) -> int:
         print(f"aquaevo evolve: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"\naquaevo evolve: interrupted; continue with: aquaevo evolve --resume "
-              f"{run_dir}", file=sys.stderr)
+        kept = (f"the generations done are kept in {run_dir}; continue with: aquaevo evolve "
+                f"--resume {run_dir}") if run_dir is not None and run_dir.exists() \
+            else "nothing was kept"
+        print(f"\naquaevo evolve: interrupted; {kept}", file=sys.stderr)
         return 130
+    unit = fitness_unit(saved_settings(run_dir).task)
     if summary["already"]:
-        print(f"{run_dir} is already finished ({summary['generations']} generations, best "
-              f"{summary['best']:.2f}); nothing to do")
+        print(f"{run_dir} is already finished ({_plural(summary['generations'], 'generation')}, "
+              f"best fitness {summary['best']:.2f} {unit}); nothing to do (extend it with "
+              f"--resume {run_dir} --generations N)")
     else:
-        print(f"finished {summary['generations']} generations ({summary['evaluations']} "
-              f"evaluations) in {summary['seconds']:.1f} s: "
-              f"best fitness {summary['best']:.2f} (generation {summary['best_generation']}); "
-              f"bookkeeping and I/O {100 * summary['bookkeeping_fraction']:.2f} % of the time")
+        print(f"finished {_plural(summary['generations'], 'generation')} "
+              f"({_plural(summary['evaluations'], 'evaluation')}) in {summary['seconds']:.1f} s: "
+              f"best fitness {summary['best']:.2f} {unit}, lower is better (generation "
+              f"{summary['best_generation']}); bookkeeping and I/O "
+              f"{100 * summary['bookkeeping_fraction']:.2f} % of the time")
         c = summary["convergence"]
         if summary["replaced"] is not None:
             print(f"the best genome failed the timestep convergence check (at dt/2: "
@@ -139,7 +122,7 @@ def _evolve(args: argparse.Namespace) -> int:
             print(f"elite at dt/2: {c['fitness_half_dt']:.2f} ({100 * c['change_half_dt']:.2f} "
                   f"%), at dt/4: {c['fitness_quarter_dt']:.2f} "
                   f"({100 * c['change_quarter_dt']:.2f} %): "
-                  + ("converged" if c["passed"] else "NOT converged"))
+                  + ("converged" if c["passed"] else "NOT converged") + " (within 3 %)")
         if summary["warning"]:
             print(summary["warning"], file=sys.stderr)
         print(f"results: {run_dir}")
@@ -170,14 +153,15 @@ def _sweep(args: argparse.Namespace) -> int:
     try:
         backend = Backend(args.backend, args.ray_address, None)
         failed = sweep(args.config or [], parse_seeds(args.seeds), Path(args.out),
-                       threads=args.threads, backend=backend, report=report)
+                       threads=args.threads, backend=backend, report=report,
+                       overrides=_overrides(args))
     except ClusterLost as err:
         _exit_now("sweep", err)
     except (RunError, ValueError) as err:
         print(f"aquaevo sweep: error: {err}", file=sys.stderr)
         return 2
     if failed:
-        print(f"aquaevo sweep: {len(failed)} run(s) failed: {', '.join(failed)}",
+        print(f"aquaevo sweep: {_plural(len(failed), 'run')} failed: {', '.join(failed)}",
               file=sys.stderr)
         return 1
     if not args.quiet:
@@ -207,122 +191,76 @@ def _cell(text: str) -> tuple[int, int]:
     return values
 
 
-def _replay(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-    from pathlib import Path
+class _Refused(Exception):
+    """A user error already reported on stderr."""
 
-    from aquaevo.evaluate import record
+
+def _load_run(command: str, run_dir):
+    """The run directory's ``aquaevo.api.Run``, or _Refused."""
+    from aquaevo.api import Run
     from aquaevo.experiment.errors import RunError
-    from aquaevo.experiment.rundir import load_cell, load_elite, load_genome, saved_settings
-    from aquaevo.task.world import build_world
-    from aquaevo.tools.replay import replay_data, write_replay_html, write_video
 
-    run_dir = Path(args.dir)
     try:
-        settings = saved_settings(run_dir).episode
-        if args.light is not None:
-            settings = replace(settings, task=replace(settings.task, light=args.light))
-        size = settings.genome_size
-        if args.genome and args.cell:
-            raise ValueError("--genome and --cell are exclusive: replay a file's genome or an "
-                             "archive cell's elite")
-        if args.genome:
-            genome, info = load_genome(Path(args.genome), size)
-        elif args.cell:
-            genome, info = load_cell(run_dir, args.cell, size)
-        else:
-            genome, info = load_elite(run_dir, size)
-        settings, genome = settings.body_of(genome)  # (its body, if the body evolved)
+        return Run(run_dir)
     except (RunError, ValueError) as err:
-        print(f"aquaevo replay: error: {err}", file=sys.stderr)
-        return 2
-    world = build_world(settings)
-    rec = record(genome, world=world, water_forces=True)
-    title = (f"{run_dir.name}: " + (Path(args.genome).name if args.genome else
-             f"elite of cell {args.cell[0]},{args.cell[1]}" if args.cell else
-             f"elite of generation {info.get('generation', '?')}"))
-    if args.light is not None:
-        title += f", light moved to {args.light}"
-    print(f"fitness {rec.fitness!r}" + (" (diverged)" if rec.diverged else ""))
+        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
+        raise _Refused from None
+
+
+def _refusing(command: str, call):
+    """``call()``, with a RunError or ValueError reported as one line (then _Refused)."""
+    from aquaevo.experiment.errors import RunError
+
+    try:
+        return call()
+    except (RunError, ValueError) as err:
+        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
+        raise _Refused from None
+
+
+def _replay(args: argparse.Namespace) -> int:
+    run = _load_run("replay", args.dir)
+    r = _refusing("replay", lambda: run.replay(args.out, genome=args.genome, light=args.light,
+                                               cell=args.cell, video=args.video,
+                                               progress=True))
+    print(f"fitness {r.fitness!r}" + (" (diverged)" if r.diverged else ""))
     status = 0
-    if "fitness" in info and args.light is None:
-        same = rec.fitness == info["fitness"]
-        print(f"recorded fitness {info['fitness']!r}: "
-              + ("identical, bit for bit" if same else "DIFFERENT"))
-        status = 0 if same else 1
-    page = write_replay_html(run_dir / "replay.html", replay_data(rec, world, title=title))
-    print(f"replay: {page}")
-    if args.video:
-        frames = write_video(run_dir / "elite.mp4", world, genome)
-        print(f"video: {run_dir / 'elite.mp4'} ({frames} frames)")
+    if r.identical is not None:
+        what = (f"over the {len(run.settings.task.lights or ()) or run.settings.task.n_lights} "
+                f"lights of its generation, drawn again" if run.settings.task.multi_light
+                else "")
+        print(f"recorded fitness {r.recorded!r}: " + (
+            f"identical, bit for bit{' ' + what if what else ''}" if r.identical
+            else "DIFFERENT"))
+        status = 0 if r.identical else 1
+    print(f"replay: {r.page}")
+    if r.video is not None:
+        print(f"video: {r.video} ({_plural(r.frames, 'frame')})")
     return status
 
 
-class _Refused(Exception):
-    """A user error already reported on stderr."""
+def _report(args: argparse.Namespace) -> int:
+    run = _load_run("report", args.dir)
+    path = _refusing("report", lambda: run.report(args.out, cell=args.cell, progress=True))
+    print(f"report: {path}")
+    return 0
 
 
 def _run_elite(command: str, run_dir, cell=None):
     """(the run's settings, the elite's episode, its brain genome, its info) of a run directory
     (the episode of the elite's own body where the body evolved; with ``cell``, that archive
     cell's elite), or _Refused."""
-    from aquaevo.experiment.errors import RunError
-    from aquaevo.experiment.rundir import load_cell, load_elite, saved_settings
-
-    try:
-        settings = saved_settings(run_dir)
-        size = settings.episode.genome_size
-        genome, info = (load_cell(run_dir, cell, size) if cell is not None
-                        else load_elite(run_dir, size))
-        episode, genome = settings.episode.body_of(genome)
-    except (RunError, ValueError) as err:
-        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
-        raise _Refused from None
-    return settings, episode, genome, info
-
-
-def _report(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from aquaevo.evaluate import record
-    from aquaevo.task.world import build_world
-    from aquaevo.tools.replay import replay_data, write_replay_html
-    from aquaevo.tools.report import write_report
-
-    run_dir = Path(args.dir)
-    run, episode, genome, info = _run_elite("report", run_dir, args.cell)
-    world = build_world(episode)
-    rec = record(genome, world=world, water_forces=not (run_dir / "replay.html").exists())
-    if not (run_dir / "replay.html").exists():
-        write_replay_html(run_dir / "replay.html", replay_data(
-            rec, world, title=f"{run_dir.name}: elite of generation {info.get('generation')}"))
-    from aquaevo.experiment.settings import optimizer_label
-
-    path = write_report(run_dir, world, rec, genome, info, run_seed=run.run.seed,
-                        optimizer=optimizer_label(run),
-                        map_elites=run.map_elites if run.optimizer.kind == "map-elites" else None)
-    print(f"report: {path}")
-    return 0
+    run = _load_run(command, run_dir)
+    genome, info = _refusing(command, lambda: run.genome(cell))
+    episode, genome = run.settings.episode.body_of(genome)
+    return run.settings, episode, genome, info
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-    from pathlib import Path
+    from aquaevo.measure.analysis import format_analysis
 
-    from aquaevo.measure.analysis import analyze, format_analysis
-
-    run, settings, genome, info = _run_elite("analyze", Path(args.dir), args.cell)
-    if args.light is not None:
-        settings = replace(settings, task=replace(settings.task, light=args.light))
-    result = analyze(genome, settings)
-    if run.episode.morphology.evolve:  # the elite's own body, decoded
-        from aquaevo.creature import creature_to_dict
-        from aquaevo.creature.morphology import descriptor_values
-
-        result["body"] = creature_to_dict(settings.creature)
-        result["body"]["descriptors"] = descriptor_values(settings.creature)
-        if args.cell is not None:
-            result["cell"] = list(args.cell)
+    run = _load_run("analyze", args.dir)
+    result = _refusing("analyze", lambda: run.analyze(light=args.light, cell=args.cell))
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))
     return 0
 
@@ -372,27 +310,91 @@ def _int_at_least(lo: int):
 _nonnegative_int, _positive_int = _int_at_least(0), _int_at_least(1)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _registries() -> dict[str, str]:
+    """What the help names, read from the registries it describes (so that it cannot go
+    stale): creatures, config sections, optimizers, backends."""
+    from dataclasses import fields
+
+    from aquaevo.creature import KINDS
+    from aquaevo.evaluate.backend import BACKENDS
+    from aquaevo.experiment.settings import Settings
+    from aquaevo.optim.base import KINDS as OPTIMIZERS
+    from aquaevo.optim.base import SECTION
+
+    named = [k for k in KINDS if k != "mjcf"]
+    defaults = Settings()
+    sections = dict.fromkeys(SECTION.values())
+    populations = "; ".join(
+        f"{name}.population, default " + (str(getattr(defaults, name).population)
+                                         if getattr(defaults, name).population is not None
+                                         else "the library's")
+        for name in sections)
+    return {"creatures": ", ".join(named), "default_creature": defaults.creature.kind,
+            "sections": ", ".join(f.name for f in fields(Settings)),
+            "optimizers": ", ".join(OPTIMIZERS), "optimizer": defaults.optimizer.kind,
+            "backends": ", ".join(BACKENDS), "generations": str(defaults.run.generations),
+            "steps": str(defaults.task.steps), "populations": populations}
+
+
+def _run_flags(p: argparse.ArgumentParser, r: dict[str, str], *, steps: bool = True) -> None:
+    """The flags that change a run's settings (``with_overrides``)."""
     from aquaevo.optim.base import KINDS
 
-    parser = argparse.ArgumentParser(
-        prog="aquaevo",
-        description="Artificial creatures that learn to swim in a virtual underwater environment.",
-    )
+    p.add_argument("--creature", metavar="NAME", help=f"the body: {r['creatures']} (default "
+                   f"{r['default_creature']}), or an MJCF creature file ending in .xml; wins "
+                   "over the config's [creature]")
+    p.add_argument("--generations", type=_positive_int,
+                   help=f"run.generations (default {r['generations']})")
+    p.add_argument("--optimizer", choices=KINDS, metavar="KIND",
+                   help=f"optimizer.kind: {r['optimizers']} (default {r['optimizer']})")
+    p.add_argument("--population", type=_positive_int,
+                   help=f"the chosen optimizer's population ({r['populations']})")
+    if steps:
+        p.add_argument("--steps", type=_positive_int, help="task.steps: control steps per "
+                       f"episode (default {r['steps']})")
+
+
+def _ray_flags(p: argparse.ArgumentParser, r: dict[str, str], what: str) -> None:
+    p.add_argument("--backend", choices=r["backends"].split(", "), default="local",
+                   help=f"where {what}: {r['backends']} (default local; changes no result)")
+    p.add_argument("--ray-address", metavar="ADDRESS",
+                   help="join this Ray cluster (HOST:PORT or auto; default: RAY_ADDRESS, else "
+                        "a Ray of the command's own on 127.0.0.1)")
+
+
+def build_parser() -> argparse.ArgumentParser:
     from aquaevo._native import __version__
 
+    r = _registries()
+    parser = argparse.ArgumentParser(
+        prog="aquaevo",
+        description="Artificial creatures that learn to swim in a virtual underwater "
+                    "environment. Fitness (eq. 4 of the paper) is lower-is-better: the eyes' "
+                    "distances to the light summed over the episode's control steps, in m.",
+    )
     parser.add_argument("--version", action="version", version=f"aquaevo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    p = sub.add_parser("validate", help="run closed-form physics checks through MuJoCo")
+
+    def command(name: str, summary: str, description: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=summary, description=description)
+
+    p = command("validate", "run closed-form physics checks through MuJoCo",
+                "Simulate closed-form water physics through MuJoCo with the plugin and check "
+                "that the built-in creatures' gaits converge at half the timestep. Exit 0 "
+                "when every check passes, 1 otherwise.")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--run", metavar="DIR", action="append",
-                   help="also check this run's elite (fitness within 3 %% at half the timestep, "
+                   help="also check this run's elite (fitness within 3 %% at dt/2 and dt/4, "
                         "joint speeds); repeatable")
     p.add_argument("--config", metavar="FILE.toml",
                    help="check in this config's water (e.g. examples/water.toml): the closed "
                         "forms and every built-in creature's timestep criterion")
     p.set_defaults(func=_validate)
-    p = sub.add_parser("bench", help="measure simulation throughput (ratios taken in one run)")
+
+    p = command("bench", "measure simulation throughput (ratios taken in one run)",
+                "Measure the simulation's throughput (bare engine, the water, MuJoCo's fluid, "
+                "closed loop, population batch, Gymnasium's Swimmer-v5) as ratios taken in "
+                "one run.")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="threads for the population batch (default: all cores)")
@@ -400,85 +402,86 @@ def build_parser() -> argparse.ArgumentParser:
                    help="timed repeats of each measurement; the best is kept (default 3)")
     p.set_defaults(func=_bench)
 
-    p = sub.add_parser("evolve", help="evolve swimmers (the paper's experiment by default)",
-                       description="Run the paper's GA (table 2) on the flatfish. Defaults are "
-                       "the paper's; a TOML config and the flags override them.")
-    p.add_argument("--config", metavar="FILE.toml", help="settings (sections water, physics, "
-                   "creature, brain, task, ga, run)")
+    p = command("evolve", "evolve swimmers (the paper's experiment by default)",
+                "Evolve a population into a run directory: by default the paper's GA (table "
+                "2) on the flatfish, 500 generations. A TOML config and the flags override "
+                "the defaults; --resume continues a run (or, with a larger --generations, "
+                "extends a finished one).")
+    p.add_argument("--config", metavar="FILE.toml",
+                   help=f"settings, any of the sections {r['sections']}")
     p.add_argument("--out", metavar="DIR", help="run directory (default: runs/<time>-seed<S>)")
-    p.add_argument("--creature", metavar="NAME", help="flatfish (default), eel, fish, shark, "
-                   "ray, or an MJCF creature file ending in .xml; wins over the config's "
-                   "[creature]")
     p.add_argument("--seed", type=_nonnegative_int, help="random seed (run.seed, default 0)")
-    p.add_argument("--generations", type=_positive_int, help="run.generations (default 500)")
-    p.add_argument("--optimizer", choices=KINDS, help="optimizer.kind (default ga, the paper's)")
-    p.add_argument("--population", type=_positive_int,
-                   help="the chosen optimizer's population (ga.population, default 20; "
-                        "cmaes.population, default pycma's 4 + 3 ln n; nevergrad.population, "
-                        "default 30)")
-    p.add_argument("--steps", type=_positive_int, help="task.steps per episode (default 900)")
+    _run_flags(p, r)
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="simulation threads (default: all cores; on Ray: per actor, default 1; "
                         "results do not depend on it)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="where populations are simulated: this process (local, default) or "
-                        "actors on Ray (changes no result)")
-    p.add_argument("--ray-address", metavar="ADDRESS",
-                   help="join this Ray cluster (HOST:PORT or auto; default: RAY_ADDRESS, else "
-                        "a Ray of the run's own on 127.0.0.1)")
+    _ray_flags(p, r, "populations are simulated")
     p.add_argument("--ray-actors", type=_positive_int, metavar="N",
                    help="Ray actors (default: the cluster's free CPUs / --threads)")
-    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR; with a larger "
+                   "--generations, extend it")
     p.add_argument("--force", action="store_true",
                    help="start over in an --out directory that already holds a run")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_evolve)
 
-    p = sub.add_parser("sweep", help="every (config, seed) pair a run directory, analysed, "
-                                     "with a summary (locally one after another, or on Ray)")
+    p = command("sweep", "every (config, seed) pair a run directory, analysed, with a summary",
+                "Make every (config, seed) pair a run directory OUT/<config stem>-seed<S> "
+                "(locally one after another, or side by side on Ray), analyse each elite and "
+                "write OUT/summary.csv and OUT/summary.md. A finished run is kept, an "
+                "unfinished one resumes, one asked for more generations is extended; a run "
+                "directory of other settings fails its pair with one line naming the "
+                "difference.")
     p.add_argument("--config", metavar="FILE.toml", action="append",
                    help="a run config (repeatable; default: the paper's settings, named "
                         "default); runs go to OUT/<file stem>-seed<S>/")
     p.add_argument("--seeds", required=True, metavar="SPEC", help="e.g. 0-9 or 0,3,7-9")
     p.add_argument("--out", required=True, metavar="DIR", help="the sweep's directory")
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="local: runs one after another; ray: side by side on a Ray cluster")
-    p.add_argument("--ray-address", metavar="ADDRESS",
-                   help="join this Ray cluster (default: RAY_ADDRESS, else a Ray of the "
-                        "sweep's own on 127.0.0.1)")
+    _run_flags(p, r, steps=False)
+    _ray_flags(p, r, "the runs go")
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="simulation threads per run (default: all cores locally, 1 on Ray)")
     p.add_argument("--quiet", action="store_true", help="print only failures")
     p.set_defaults(func=_sweep)
 
-    p = sub.add_parser("replay", help="re-simulate a run's elite: replay.html, optionally an MP4")
+    cell_help = "a map-elites run: {} that cell's elite (a cell I,J of archive.csv)"
+    p = command("replay", "re-simulate a run's elite: replay.html, optionally an MP4",
+                "Re-simulate a run's elite (with a progress bar), check its fitness against "
+                "the recorded one (exit 1 when they differ), and write replay.html: the "
+                "episode in 3-D, offline in any browser.")
     p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--out", metavar="OUT", help="write replay.html (and elite.mp4) into OUT "
+                   "(default: DIR)")
     p.add_argument("--genome", metavar="FILE", help="replay this genome (.npz or .npy) instead")
     p.add_argument("--light", type=_light, metavar="X,Y,Z", help="move the light (m)")
-    p.add_argument("--video", action="store_true", help="also write DIR/elite.mp4")
-    p.add_argument("--cell", type=_cell, metavar="I,J",
-                   help="a map-elites run: replay that cell's elite (archive.csv)")
+    p.add_argument("--video", action="store_true", help="also write elite.mp4")
+    p.add_argument("--cell", type=_cell, metavar="I,J", help=cell_help.format("replay"))
     p.set_defaults(func=_replay)
 
-    p = sub.add_parser("report", help="figures (fitness, actuators, snapshots, trajectory) and "
-                       "DIR/report.html")
+    p = command("report", "figures and report.html for a run",
+                "Write figures (fitness, actuators, snapshots, trajectory, held-out lights) "
+                "and report.html for a run, finished or in progress, and replay.html beside "
+                "it when missing.")
     p.add_argument("dir", metavar="DIR", help="a run directory (finished or in progress)")
-    p.add_argument("--cell", type=_cell, metavar="I,J",
-                   help="a map-elites run: report on that cell's elite (archive.csv)")
+    p.add_argument("--out", metavar="OUT", help="write report.html and figures/ into OUT "
+                   "(default: DIR); the page links OUT/replay.html")
+    p.add_argument("--cell", type=_cell, metavar="I,J", help=cell_help.format("report on"))
     p.set_defaults(func=_report)
 
-    p = sub.add_parser("analyze", help="measure the elite's swimming: distances, speed, "
-                       "timestep robustness, the travelling wave")
+    p = command("analyze", "measure the elite's swimming",
+                "Measure a run's elite: fitness against a motionless body's, distances to the "
+                "light, speed, the fitness at dt/2 and dt/4 (the convergence criterion), the "
+                "travelling wave and the swimming measures (docs: reference/analysis).")
     p.add_argument("dir", metavar="DIR", help="a run directory")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--light", type=_light, metavar="X,Y,Z",
                    help="measure with the light moved there (m; default: the run's task.light)")
-    p.add_argument("--cell", type=_cell, metavar="I,J",
-                   help="a map-elites run: measure that cell's elite (archive.csv)")
+    p.add_argument("--cell", type=_cell, metavar="I,J", help=cell_help.format("measure"))
     p.set_defaults(func=_analyze)
 
-    p = sub.add_parser("phototaxis", help="test the elite on lights it never saw (drawn at 2-4 m "
-                       "from the start, any azimuth, +-30 deg elevation)")
+    p = command("phototaxis", "test the elite on lights it never saw",
+                "Test a run's elite on held-out lights (drawn 2-4 m from the start, any "
+                "azimuth, +-30 deg elevation): which it reaches, and how it steers.")
     p.add_argument("dir", metavar="DIR", help="a run directory")
     p.add_argument("--n-lights", type=_positive_int, default=32,
                    help="held-out lights (default 32)")
@@ -486,29 +489,62 @@ def build_parser() -> argparse.ArgumentParser:
                    help="their random seed (default: 2^32 + the run's seed, which no training "
                         "uses)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
-    p.add_argument("--cell", type=_cell, metavar="I,J",
-                   help="a map-elites run: test that cell's elite (archive.csv)")
+    p.add_argument("--cell", type=_cell, metavar="I,J", help=cell_help.format("test"))
     p.set_defaults(func=_phototaxis)
 
-    p = sub.add_parser("export", help="write the elite's body as an MJCF creature file (what "
-                       "--creature FILE.xml accepts)")
+    p = command("export", "write the elite's body as an MJCF creature file",
+                "Write a run's elite's body as an MJCF creature file, what --creature "
+                "FILE.xml accepts.")
     p.add_argument("dir", metavar="DIR", help="a run directory")
-    p.add_argument("--cell", type=_cell, metavar="I,J",
-                   help="a map-elites run: that cell's elite's body")
+    p.add_argument("--cell", type=_cell, metavar="I,J", help=cell_help.format("export"))
     p.add_argument("--out", required=True, metavar="FILE.xml", help="the MJCF file to write")
     p.set_defaults(func=_export)
     return parser
 
 
+# flags whose value is a vector of numbers, which may start with a minus sign
+VECTOR_FLAGS = ("--light", "--cell")
+
+# what a command interrupted by Ctrl-C kept, and how to continue (evolve says it itself)
+_INTERRUPTED = {
+    "sweep": "the finished runs are kept, and an unfinished one resumes: run the same command "
+             "again to continue",
+}
+
+
+def _joined(argv: list[str]) -> list[str]:
+    """``--light -1,0,0`` as ``--light=-1,0,0``: argparse reads a value that starts with a
+    minus sign and is not a plain number as a flag."""
+    out, i = [], 0
+    while i < len(argv):
+        value = argv[i + 1] if i + 1 < len(argv) else ""
+        if argv[i] in VECTOR_FLAGS and value[:1] == "-" and value[1:2] in set("0123456789."):
+            out.append(f"{argv[i]}={value}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = _joined(list(sys.argv[1:] if argv is None else argv))
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
     except _Refused:
         return 2
     except BrokenPipeError:  # e.g. `aquaevo analyze DIR | head`: the reader left, not an error
         sys.stderr.close()
         return 0
+    except KeyboardInterrupt:
+        command = next((a for a in argv if not a.startswith("-")), "")
+        kept = _INTERRUPTED.get(command, "every file it wrote is whole (each is written "
+                                         "beside its name, then renamed), none half-written; "
+                                         "run it again to redo it")
+        print(f"\naquaevo{' ' + command if command else ''}: interrupted; {kept}",
+              file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

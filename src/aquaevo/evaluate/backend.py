@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from aquaevo.evaluate.local import Evaluator
 from aquaevo.task.world import EpisodeSettings
 
+BACKENDS = ("local", "ray")  # this process's batch; actors on a Ray cluster
+
 
 @dataclass(frozen=True)
 class Backend:
@@ -20,8 +22,9 @@ class Backend:
     actors: int | None = None  # None: the cluster's CPUs over the threads per actor, at least 1
 
     def __post_init__(self) -> None:
-        if self.kind not in ("local", "ray"):
-            raise ValueError(f"backend must be local or ray, got {self.kind!r}")
+        if self.kind not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got "
+                             f"{self.kind!r}")
         if self.kind == "local" and (self.address is not None or self.actors is not None):
             raise ValueError("--ray-address and --ray-actors need --backend ray")
 

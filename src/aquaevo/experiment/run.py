@@ -23,7 +23,7 @@ from aquaevo.experiment.checkpoint import (
     save_checkpoint,
 )
 from aquaevo.experiment.errors import ClusterLost, RunError
-from aquaevo.experiment.progress import Progress
+from aquaevo.experiment.progress import Progress, fitness_unit
 from aquaevo.experiment.rundir import (
     COLUMNS,
     CONVERGENCE,
@@ -34,6 +34,7 @@ from aquaevo.experiment.rundir import (
     discard_new,
     history_row,
     prepare_new,
+    rewrite_generations,
     saved_settings,
     settings_difference,
     write_archive,
@@ -59,9 +60,7 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     if resume:
         saved = saved_settings(run_dir)
         if settings is not None and settings != saved:
-            diff = settings_difference(saved, settings)
-            raise RunError(f"{run_dir} was run with other settings; refusing to resume with "
-                           f"these: " + "; ".join(diff))
+            saved = extended(run_dir, saved, settings)
         settings = saved
     else:
         created = not run_dir.exists()
@@ -98,6 +97,27 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     return summary
 
 
+def extended(run_dir: Path, saved: Settings, asked: Settings) -> Settings:
+    """The settings of ``run_dir`` continued to ``asked.run.generations``, written to its
+    config.toml, where that is the only difference and a larger number than the run's (a run
+    asked for N generations from the start computes the same: the loop goes on from the
+    checkpoint's state); otherwise one RunError naming the difference."""
+    diff = settings_difference(saved, asked)
+    if [d.split(":")[0] for d in diff] != ["run.generations"]:
+        raise RunError(f"{run_dir} was run with other settings; refusing to resume with "
+                       f"these: " + "; ".join(diff) + " (only run.generations may grow)")
+    have, want = saved.run.generations, asked.run.generations
+    if want < have:
+        raise RunError(f"{run_dir} is a run of {have} generations: --generations {want} would "
+                       f"shorten it (a larger number extends it)")
+    if saved.optimizer.kind == "nevergrad":
+        raise RunError(f"{run_dir} cannot be extended: nevergrad's optimizers fix their budget "
+                       f"({have} generations x the population) when built; start a new run "
+                       f"with --generations {want}")
+    rewrite_generations(run_dir, want)
+    return saved_settings(run_dir)
+
+
 def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads, progress):
     generations = settings.run.generations
     kind, label = settings.optimizer.kind, optimizer_label(settings)
@@ -122,9 +142,16 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
             return {"finished": True, "already": True, "generations": len(history),
                     "best": opt.best_fitness, "evaluations": evaluations,
                     "run_dir": str(run_dir)}
+        if (run_dir / CONVERGENCE).exists():  # a finished run, extended: from the checkpoint's
+            # state, not from the end-of-run check's choice of elite
+            (run_dir / CONVERGENCE).unlink()
+            if opt.best_genome is not None:
+                write_elite(run_dir, opt.best_genome, opt.best_fitness, opt.best_generation)
+            log(f"extend to {generations} generations")
         log(f"resume at generation {len(history)} of {generations}")
     else:
-        log(f"start: {generations} generations, optimizer {label}, population "
+        log(f"start: {generations} generation{'' if generations == 1 else 's'}, optimizer "
+            f"{label}, population "
             f"{settings.population or 'the library default'}, seed {settings.run.seed}")
     write_history(run_dir, history)  # drops rows past the checkpoint
     where = ("local" if evaluator.pool is None else
@@ -132,7 +159,7 @@ def _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads
     log(f"backend {where}; threads {evaluator.threads}; genome of {evaluator.genome_size} "
         f"genes; {evaluator.nstep} physics steps an episode")
     screen = half_dt_screen(settings, opt, threads)
-    bar = Progress(generations, len(history), progress, label)
+    bar = Progress(generations, len(history), progress, label, fitness_unit(settings.task))
     state_bytes = 0
     eval_time = total_time = 0.0
     try:

@@ -50,6 +50,7 @@ CREATURE_FILE = "creature.xml"  # an MJCF creature's copy (its meshes in MESH_FO
 CONVERGENCE = "convergence.json"  # the end-of-run timestep convergence check of the elite
 RUN_FILES = (CONFIG, HISTORY, ELITE, CHECKPOINT, PREVIOUS, LOG, CONVERGENCE)
 HEADER = "generation,best,mean,worst,diverged,elapsed_s,evaluations"
+CONFIG_HEADER = "# aquaevo run: fully resolved settings (edit nothing: --resume checks them)\n"
 COLUMNS = len(HEADER.split(","))
 
 
@@ -59,11 +60,24 @@ def versions() -> dict:
             "python": platform.python_version(), "platform": platform.platform()}
 
 
-def _atomic_write(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> None:
+    """``write(f)`` into a binary file beside ``path``, then renamed onto it: a reader (or a
+    crash) never meets a half-written file."""
+    path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """``text`` written to ``path`` atomically (``atomic_write``); returns the path."""
+    atomic_write(path, lambda f: f.write(text.encode()))
+    return Path(path)
 
 
 def _format(x: float) -> str:
@@ -97,7 +111,7 @@ class RunLog:
 
 
 def write_elite(run_dir: Path, genome: np.ndarray, fitness: float, generation: int) -> None:
-    _atomic_write(run_dir / ELITE, lambda f: np.savez(
+    atomic_write(run_dir / ELITE, lambda f: np.savez(
         f, genome=genome, fitness=np.float64(fitness), generation=np.int64(generation)))
 
 
@@ -116,7 +130,7 @@ def write_convergence(run_dir: Path, record: dict) -> None:
         return v
 
     text = json.dumps(clean(record), indent=1).encode()
-    _atomic_write(run_dir / CONVERGENCE, lambda f: f.write(text))
+    atomic_write(run_dir / CONVERGENCE, lambda f: f.write(text))
 
 
 ARCHIVE = "archive.csv"  # map-elites: one row per filled cell
@@ -138,11 +152,11 @@ def write_archive(run_dir: Path, elites: dict, descriptors: tuple[str, ...]) -> 
                       repr(float(fitness)), k])
     # the genomes with their cells and fitness, so that a reader can tell a pair of files
     # written by different generations (the files are replaced one after the other)
-    _atomic_write(run_dir / ARCHIVE_GENOMES, lambda f: np.savez(
+    atomic_write(run_dir / ARCHIVE_GENOMES, lambda f: np.savez(
         f, genomes=elites["genomes"], cells=np.asarray(elites["cell"], np.int64).reshape(-1, 2),
         fitness=np.asarray(elites["fitness"], np.float64)))
     text = buf.getvalue()
-    _atomic_write(run_dir / ARCHIVE, lambda f: f.write(text.encode()))
+    atomic_write(run_dir / ARCHIVE, lambda f: f.write(text.encode()))
 
 
 def read_archive(run_dir: Path) -> list[dict]:
@@ -244,10 +258,17 @@ def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
         settings.creature.copy_into(run_dir)
         doc["creature"]["path"] = CREATURE_FILE
     doc["versions"] = versions()
-    (run_dir / CONFIG).write_text(
-        "# aquaevo run: fully resolved settings (edit nothing: --resume checks them)\n"
-        + tomli_w.dumps(doc))
+    (run_dir / CONFIG).write_text(CONFIG_HEADER + tomli_w.dumps(doc))
     return saved_settings(run_dir)
+
+
+def rewrite_generations(run_dir: Path, generations: int) -> None:
+    """Set ``run.generations`` in the run's config.toml (every other value kept), atomically."""
+    import tomllib
+
+    doc = tomllib.loads((run_dir / CONFIG).read_text())
+    doc.setdefault("run", {})["generations"] = int(generations)
+    atomic_write_text(run_dir / CONFIG, CONFIG_HEADER + tomli_w.dumps(doc))
 
 
 def discard_new(run_dir: Path, created: bool) -> None:

@@ -228,3 +228,52 @@ def replace_settings(settings: Settings, **changes: dict) -> Settings:
     return dataclasses.replace(settings, **{
         name: dataclasses.replace(getattr(settings, name), **values)
         for name, values in changes.items() if values})
+
+
+# what ``aquaevo evolve``'s run flags and ``aquaevo.evolve``'s keywords may change
+OVERRIDES = ("seed", "generations", "optimizer", "population", "steps", "creature")
+
+
+def with_overrides(base: Settings, **overrides) -> Settings:
+    """``base`` with the run flags applied (``OVERRIDES``; None leaves a setting as it is):
+    ``seed`` (run.seed), ``generations`` (run.generations), ``optimizer`` (optimizer.kind),
+    ``population`` (the chosen optimizer's population), ``steps`` (task.steps) and
+    ``creature`` (a built-in's name or an MJCF file's path: it wins over ``[creature]``,
+    whose other keys stay when it names the same kind). A bad name or value raises one
+    ValueError naming it and saying what would be valid."""
+    from aquaevo.creature import creature_named
+    from aquaevo.optim.base import KINDS, SECTION
+
+    unknown = sorted(set(overrides) - set(OVERRIDES))
+    if unknown:
+        raise ValueError(f"unknown setting {unknown[0]!r}; the run's overrides are: "
+                         f"{', '.join(OVERRIDES)} (a config file sets the rest)")
+    given = {k: v for k, v in overrides.items() if v is not None}
+    for name in ("seed", "generations", "population", "steps"):
+        value = given.get(name)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+            raise ValueError(f"{name} must be a whole number, got {value!r}")
+    for name in ("optimizer", "creature"):
+        if name in given and not isinstance(given[name], str | Path):
+            raise ValueError(f"{name} must be a name (a string), got {given[name]!r}")
+    if "optimizer" in given and given["optimizer"] not in KINDS:
+        raise ValueError(f"optimizer must be one of {', '.join(KINDS)}, got "
+                         f"{given['optimizer']!r}")
+    settings = base
+    if "creature" in given:
+        chosen = creature_named(str(given["creature"]))
+        if chosen.kind != base.creature.kind:
+            settings = dataclasses.replace(settings, creature=chosen)
+        elif chosen.kind == "mjcf":
+            settings = dataclasses.replace(settings, creature=dataclasses.replace(
+                base.creature, path=chosen.path, sha256=None))
+    changes: dict[str, dict] = {"run": {}, "task": {}, "optimizer": {}}
+    for name, (section, key) in {"seed": ("run", "seed"), "generations": ("run", "generations"),
+                                 "optimizer": ("optimizer", "kind"),
+                                 "steps": ("task", "steps")}.items():
+        if name in given:
+            changes[section][key] = given[name]
+    if "population" in given:
+        section = SECTION[given.get("optimizer", settings.optimizer.kind)]
+        changes[section] = {"population": given["population"]}
+    return replace_settings(settings, **changes)

@@ -30,10 +30,16 @@ from aquaevo.experiment.rundir import (
     HISTORY,
     load_elite,
     read_history,
+    rewrite_generations,
     saved_settings,
     settings_difference,
 )
-from aquaevo.experiment.settings import Settings, load_settings, replace_settings
+from aquaevo.experiment.settings import (
+    Settings,
+    load_settings,
+    replace_settings,
+    with_overrides,
+)
 
 ANALYSIS = "analysis.json"
 
@@ -60,8 +66,9 @@ class Job:
     settings: Settings
 
 
-def plan(configs: list[str], seeds: list[int]) -> list[Job]:
-    """The (config, seed) pairs; configs are read (and checked) now, before any run starts."""
+def plan(configs: list[str], seeds: list[int], overrides: dict | None = None) -> list[Job]:
+    """The (config, seed) pairs; configs are read (and checked) now, before any run starts;
+    ``overrides``: the run flags applied to every pair (``with_overrides``)."""
     named: dict[str, Settings] = {}
     if not configs:
         named["default"] = Settings()
@@ -71,6 +78,7 @@ def plan(configs: list[str], seeds: list[int]) -> list[Job]:
             raise ValueError(f"two configs have the stem {stem!r} (run directories are named "
                              f"<stem>-seed<S>): rename one")
         named[stem] = load_settings(path)
+    named = {stem: with_overrides(st, **(overrides or {})) for stem, st in named.items()}
     return [Job(f"{stem}-seed{s}", stem, s, replace_settings(st, run={"seed": s}))
             for stem, st in named.items() for s in seeds]
 
@@ -85,6 +93,7 @@ def finished(run_dir: Path) -> bool:
 def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) -> str:
     """Run (or resume, or keep) one job and analyse its elite; returns what was done."""
     run_dir = out / job.name
+    extended = False
     if (run_dir / CONFIG).exists():
         saved = saved_settings(run_dir)
         if saved.creature.kind == job.settings.creature.kind == "mjcf" and \
@@ -93,8 +102,9 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         if saved != job.settings and replace_settings(
                 saved, run={"generations": job.settings.run.generations}) == job.settings \
                 and job.settings.run.generations > saved.run.generations:
-            _extend(run_dir, job.settings.run.generations)  # more generations: it continues
+            rewrite_generations(run_dir, job.settings.run.generations)  # it continues
             saved = saved_settings(run_dir)
+            extended = True
         if saved != job.settings:
             raise RunError(f"{run_dir} was run with other settings than its config now gives ("
                            + "; ".join(settings_difference(saved, job.settings))
@@ -103,7 +113,8 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         done = "kept"
     elif (run_dir / CHECKPOINT).exists() or (run_dir / "checkpoint.prev.npz").exists():
         evolve(job.settings, run_dir, threads=threads, resume=True, progress=progress)
-        done = "resumed"
+        done = (f"extended to {job.settings.run.generations} generations" if extended
+                else "resumed")
     else:
         evolve(job.settings, run_dir, threads=threads, force=True, progress=progress)
         done = "ran"
@@ -119,20 +130,6 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
     return done
 
 
-def _extend(run_dir: Path, generations: int) -> None:
-    """A run's config.toml with more generations (all else as it was)."""
-    import tomllib
-
-    import tomli_w
-
-    path = run_dir / CONFIG
-    text = path.read_text()
-    doc = tomllib.loads(text)
-    doc["run"]["generations"] = generations
-    head = "".join(line + "\n" for line in text.splitlines() if line.startswith("#"))
-    path.write_text(head + tomli_w.dumps(doc))
-
-
 def _run_job_remote(job: Job, out: str, threads: int) -> tuple[str, str | None]:
     load_plugins()  # in the Ray worker (idempotent)
 
@@ -143,9 +140,13 @@ def _run_job_remote(job: Job, out: str, threads: int) -> tuple[str, str | None]:
 
 
 def sweep(configs: list[str], seeds: list[int], out: Path, *, threads: int | None = None,
-          backend=None, report=print) -> list[str]:
-    """Every job; returns the names of the failed runs (and writes the summary)."""
-    jobs = plan(configs, seeds)
+          backend=None, report=print, overrides: dict | None = None) -> list[str]:
+    """Every job; returns the names of the failed runs (and writes the summary).
+    ``overrides``: the run flags (generations, population, creature, optimizer) for every
+    pair. A run directory of a pair that holds a run of other settings fails that pair, with
+    one line naming the difference, unless the only difference is more generations: then it is
+    extended."""
+    jobs = plan(configs, seeds, overrides)
     failed = []
     if backend is None or backend.kind == "local":
         out.mkdir(parents=True, exist_ok=True)

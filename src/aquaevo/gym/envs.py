@@ -43,16 +43,12 @@ from mujoco import batch as mj_batch
 from aquaevo.brain.reference import state_slices
 from aquaevo.evaluate import light_mocap
 from aquaevo.evaluate.local import batch_warned, warned
+from aquaevo.gym.ids import IDS, PHOTOTAXIS, register  # noqa: F401  (re-exported)
 from aquaevo.task.world import EpisodeSettings, build_world
 
 EPISODE_SECTIONS = ("water", "physics", "creature", "brain", "task")
 DIVERGED_REWARD = 1e6  # the reward of a step into a diverged state is -this (its distance is
 # not finite); the episode then terminates
-IDS = {"aquaevo/Flatfish-v0": "flatfish", "aquaevo/Eel-v0": "eel", "aquaevo/Fish-v0": "fish",
-       "aquaevo/Shark-v0": "shark", "aquaevo/Ray-v0": "ray", "aquaevo/Phototaxis-v0": "shark"}
-PHOTOTAXIS = "aquaevo/Phototaxis-v0"  # a light drawn at every reset (task's light distribution)
-
-
 def episode_settings(creature: str, settings: dict | None) -> EpisodeSettings:
     """The episode of a creature from a TOML-shaped dict; one clear error for a bad setting."""
     from aquaevo.experiment.settings import settings_from_dict
@@ -342,16 +338,3 @@ class AquaevoVectorEnv(gymnasium.vector.VectorEnv):
         obs = self._obs()
         self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, self._info()
-
-
-def register() -> None:
-    """Register the ids (idempotent); called by ``import aquaevo`` when gymnasium imports."""
-    for env_id, creature in IDS.items():
-        if env_id in gymnasium.registry:
-            continue
-        gymnasium.register(
-            id=env_id, entry_point="aquaevo.gym.envs:AquaevoEnv",
-            vector_entry_point="aquaevo.gym.envs:AquaevoVectorEnv",
-            max_episode_steps=None,
-            kwargs={"creature": creature, **({"phototaxis": True} if env_id == PHOTOTAXIS
-                                             else {})})

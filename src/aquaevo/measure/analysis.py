@@ -136,6 +136,8 @@ def format_analysis(a: dict) -> str:
                 if a["fitness"] is not None and a[key] is not None else None)
 
     return "\n".join([
+        "fitness: eq. (4), the eyes' distances to the light summed over the control steps, "
+        "in m; lower is better",
         f"fitness                 {num(a['fitness'], '.2f')}   "
         f"(motionless {a['motionless_fitness']:.2f}; ratio {num(ratio, '.3f')})",
         f"fitness at dt/2         {num(a['fitness_half_dt'], '.2f')}   "
@@ -146,9 +148,11 @@ def format_analysis(a: dict) -> str:
         f"distance to the light   closest {a['min_distance_m']:.3f} m, "
         f"final {a['final_distance_m']:.3f} m",
         f"speed towards the light {a['speed_to_light_mps']:.3f} m/s",
-        f"largest angle / limit   {num(a['largest_angle_over_limit'], '.3f')}",
+        f"largest angle / limit   {num(a['largest_angle_over_limit'], '.3f')}   "
+        "(the largest |joint angle| over its joint's range; 1 or more: it rides its stops)",
         f"rear / front activity   {num(a['rear_to_front_activity'], '.3f')}   "
-        f"(output amplitudes {', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
+        "(the rear servo's command amplitude over the front's; output amplitudes "
+        f"{', '.join(f'{v:.2f}' for v in a['output_amplitude_rad_s'])} "
         "rad/s, in the servos' order)",
         f"body length             {a['body_length_m']:.3f} m; steady window "
         f"{a['steady_window_s'][0]:.2f}-{a['steady_window_s'][1]:.2f} s",

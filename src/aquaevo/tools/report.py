@@ -24,6 +24,8 @@ from aquaevo.experiment.rundir import (  # noqa: E402
     ARCHIVE,
     CONFIG,
     HISTORY,
+    atomic_write,
+    atomic_write_text,
     read_archive,
     read_history,
 )
@@ -32,6 +34,11 @@ from aquaevo.task.world import World  # noqa: E402
 
 ACTUATOR_STEPS = 100  # fig. 8 shows steps 0-100
 SNAPSHOT_EVERY = 150  # fig. 7: every 150 steps
+
+
+def save_figure(fig: plt.Figure, path: Path) -> None:
+    """The figure as a file of ``path``'s format, written atomically."""
+    atomic_write(Path(path), lambda f: fig.savefig(f, format=Path(path).suffix[1:]))
 
 
 def actuator_series(recording: Recording, steps: int = ACTUATOR_STEPS) -> tuple[np.ndarray,
@@ -69,7 +76,7 @@ def plot_fitness(history: np.ndarray, path: Path, optimizer: str = "ga") -> plt.
     ax.grid(alpha=0.3)
     ax.legend(frameon=False)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return fig
 
 
@@ -85,7 +92,7 @@ def plot_actuators(recording: Recording, path: Path) -> plt.Figure:
     ax.grid(alpha=0.3)
     ax.legend(frameon=False, fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return fig
 
 
@@ -103,7 +110,7 @@ def plot_trajectory(recording: Recording, light: np.ndarray, path: Path) -> plt.
     top.legend(frameon=False, fontsize=8, loc="best")
     side.set_xlabel("x (m), towards the light")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return fig
 
 
@@ -127,7 +134,7 @@ def plot_held_out_lights(doc: dict, start, path: Path) -> plt.Figure:
     ax.set_title(f"{doc['n_lights']} held-out lights: {100 * doc['success_rate']:.0f} % reached",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return fig
 
 
@@ -156,7 +163,7 @@ def plot_archive(rows: list[dict], map_elites, path: Path) -> plt.Figure:
     ax.set_title(f"archive: {len(rows)} of {ni * nj} cells filled "
                  f"(aquaevo replay DIR --cell I,J)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     return fig
 
 
@@ -176,19 +183,23 @@ def plot_snapshots(world: World, genome: np.ndarray, path: Path) -> list[int]:
         ax.imshow(frames[t])
         ax.set_title(f"step {t} ({t / 60:.1f} s)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return steps
 
 
 def write_report(run_dir: Path, world: World, recording: Recording, genome: np.ndarray,
                  elite_info: dict, *, run_seed: int, optimizer: str = "ga",
-                 map_elites=None) -> Path:
-    """``report.html`` and its figures; ``run_seed`` (the run's seed) picks the held-out
-    lights; ``optimizer`` names the run's (e.g. ``sep-cmaes``); ``map_elites`` (its settings,
-    for a map-elites run): the archive's heat map too."""
-    figures = run_dir / "figures"
-    figures.mkdir(exist_ok=True)
+                 map_elites=None, out: Path | None = None) -> Path:
+    """``report.html`` and its figures in ``out`` (default: the run directory), each file
+    written atomically; the page links ``out/replay.html``. ``run_seed`` (the run's seed) picks
+    the held-out lights; ``optimizer`` names the run's (e.g. ``sep-cmaes``); ``map_elites`` (its
+    settings, for a map-elites run): the archive's heat map too."""
+    import os
+
+    out = Path(run_dir if out is None else out)
+    figures = out / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
     history = read_history(run_dir)
     for fig in (plot_fitness(history, figures / "fitness.png", optimizer),
                 plot_actuators(recording, figures / "actuators.png"),
@@ -255,6 +266,7 @@ def write_report(run_dir: Path, world: World, recording: Recording, genome: np.n
              "reached and missed"),
             *([("archive", "the map of body plans: each cell's elite's fitness")]
               if archive is not None else [])))
+    history_href = Path(os.path.relpath(run_dir / HISTORY, out)).as_posix()
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>aquaevo report: {html.escape(run_dir.name)}</title>
@@ -266,13 +278,11 @@ figcaption{{font-size:12px;color:#456}}td.pass{{color:#175}}td.fail{{color:#b21;
 </head><body>
 <h1>aquaevo run {html.escape(run_dir.name)}</h1>
 <p><a href="replay.html">watch the elite swim (replay.html)</a>
-{'&middot; <a href="elite.mp4">elite.mp4</a>' if (run_dir / 'elite.mp4').exists() else ''}</p>
+{'&middot; <a href="elite.mp4">elite.mp4</a>' if (out / 'elite.mp4').exists() else ''}</p>
 <table>{rows}</table>
 {figs}
 <h2>settings</h2><pre>{html.escape(config_text)}</pre>
-<p>history: <a href="{HISTORY}">{HISTORY}</a></p>
+<p>history: <a href="{html.escape(history_href)}">{HISTORY}</a></p>
 </body></html>
 """
-    path = run_dir / "report.html"
-    path.write_text(page)
-    return path
+    return atomic_write_text(out / "report.html", page)

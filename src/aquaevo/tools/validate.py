@@ -54,4 +54,15 @@ def format_table(checks: list[Check]) -> str:
         )
     failed = sum(not c.passed for c in checks)
     lines.append(f"{len(checks) - failed} passed, {failed} failed")
+    lines.append(LEGEND)
     return "\n".join(lines)
+
+
+LEGEND = """columns: expected: the closed-form value (the creature checks: fitness at dt, or 0 for a
+  change); measured: what the simulation gives; rel_error: |measured - expected| / |expected|
+  (the absolute error where expected is 0); a check passes when rel_error <= tolerance; [unit]
+  of expected and measured. Creature checks: *_fitness_at_half_dt / _quarter_dt: the fitness at
+  dt/2 and dt/4 against that at dt (the convergence criterion); *_median_fitness_change_at_
+  half_dt: the median relative change of six random genomes; *_joint_speed_over_command: the
+  fastest joint's speed over the largest servo command, minus 1 (0 or less: no joint outruns
+  its servo's command; its error is the excess, allowed up to the tolerance)"""

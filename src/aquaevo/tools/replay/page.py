@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from aquaevo.evaluate import Recording
+from aquaevo.experiment.rundir import atomic_write_text
 from aquaevo.task.world import World
 
 _GEOM_TYPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
@@ -61,7 +62,8 @@ def replay_data(recording: Recording, world: World, *, title: str = "") -> dict:
 
 
 def write_replay_html(path: str | Path, data: dict) -> Path:
-    """Write the page: the vendored three.js bundle and the data inlined into one HTML file."""
+    """Write the page: the vendored three.js bundle and the data inlined into one HTML file,
+    written atomically."""
     pkg = resources.files("aquaevo.tools.replay")
     template = (pkg / "template.html").read_text()
     three = (pkg / "vendor" / "three.bundle.min.js").read_text()
@@ -69,6 +71,4 @@ def write_replay_html(path: str | Path, data: dict) -> Path:
     title = data["title"].replace("&", "&amp;").replace("<", "&lt;")
     html = (template.replace("__TITLE__", title).replace("__DATA__", payload)
             .replace("__THREE__", three.replace("</script", "<\\/script")))
-    path = Path(path)
-    path.write_text(html)
-    return path
+    return atomic_write_text(Path(path), html)

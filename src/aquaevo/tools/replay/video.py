@@ -41,16 +41,23 @@ def render_frames(world: World, genome: np.ndarray, *, camera: str = "follow",
 
 def write_video(path: str | Path, world: World, genome: np.ndarray, *, fps: int = 30,
                 width: int = 640, height: int = 480) -> int:
-    """Write an H.264 MP4 of the episode (one frame every 1/fps s of simulated time); returns
-    the number of frames."""
+    """Write an H.264 MP4 of the episode (one frame every 1/fps s of simulated time), atomically;
+    returns the number of frames."""
     import imageio.v2 as imageio
 
     control_hz = round(1 / world.settings.physics.control_dt)
     every = max(1, round(control_hz / fps))
     count = 0
-    with imageio.get_writer(str(path), fps=control_hz / every, codec="libx264", quality=7,
-                            macro_block_size=16, ffmpeg_log_level="error") as writer:
-        for _, frame in render_frames(world, genome, every=every, width=width, height=height):
-            writer.append_data(frame)
-            count += 1
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")  # renamed onto path when complete
+    try:
+        with imageio.get_writer(str(tmp), fps=control_hz / every, codec="libx264", quality=7,
+                                macro_block_size=16, ffmpeg_log_level="error") as writer:
+            for _, frame in render_frames(world, genome, every=every, width=width,
+                                          height=height):
+                writer.append_data(frame)
+                count += 1
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return count
