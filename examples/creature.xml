@@ -1,4 +1,4 @@
-<!-- An example of aquaevo's MJCF creature contract (docs/swimmers.md): a tadpole-like swimmer.
+<!-- An example of aquaevo's MJCF creature contract (docs/reference/creatures.md): a tadpole-like swimmer.
      Run it with: aquaevo evolve \-\-creature examples/creature.xml
      - the worldbody holds one body, the root ("head"), placed at the task's start; in its frame
        forward is +x and up is +y; it has no joint here, so a free joint is added;

@@ -29,3 +29,31 @@ def test_mujoco_log_is_neither_committed_nor_shown_as_new():
     assert tracked == ""
     ignored = subprocess.run(["git", "check-ignore", "-q", "MUJOCO_LOG.TXT"], cwd=ROOT)
     assert ignored.returncode == 0
+
+
+def _sources():
+    return [p for p in (ROOT / "src").rglob("*") if p.suffix in (".py", ".c", ".h")
+            and p.is_file() and not str(p.relative_to(ROOT)).startswith(VENDORED)]
+
+
+def test_source_comments_say_what_is_not_how_it_came_to_be():
+    """No development stages, dates, machines or trials in src/: they belong in CHANGELOG.md
+    and studies/."""
+    import re
+
+    history = re.compile(r"round[- ][0-9]|\b20[0-9]{2}-[0-9]{2}-[0-9]{2}\b|we tried|was tried|"
+                         r"2-core machine|development machine|NOTES-mujoco|earlier default|"
+                         r"the first study|\bprobe run\b", re.IGNORECASE)
+    found = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}" for p in _sources()
+             for n, line in enumerate(p.read_text().splitlines(), 1) if history.search(line)]
+    assert not found, "\n".join(found)
+
+
+def test_every_docs_or_studies_path_that_the_source_cites_exists():
+    import re
+
+    cited = re.compile(r"\b((?:docs|studies|examples)/[A-Za-z0-9_./-]*[A-Za-z0-9_/])")
+    missing = [f"{p.relative_to(ROOT)}: {m}" for p in _sources()
+               for m in cited.findall(p.read_text())
+               if not (ROOT / m).exists() and "*" not in m]
+    assert not missing, "\n".join(missing)

@@ -1,4 +1,4 @@
-"""The measures of docs/phototaxis.md: success by azimuth and elevation, the turn towards the
+"""The measures of docs/howto/phototaxis.md: success by azimuth and elevation, the turn towards the
 light, and which sensor input drives which actuator (closed-form cases and finite differences)."""
 
 import math

@@ -103,9 +103,9 @@ def _subdivided_friction(size, omega, cf, n):
 
 @pytest.mark.parametrize("omega", [(0.0, 3.0, 0.0), (1.0, 2.0, -0.5), (4.0, 0.0, 0.0)])
 def test_friction_quadrature_error_under_rotation_is_as_documented(omega):
-    """docs/water.md: the rectangle's rule (2 x 2 quarters of 2 x 2 Gauss points) errs by under
-    0.3 % on a spinning plate's friction torque (its integrand |u_t| u_t has a kink where u_t
-    vanishes, at the spin axis)."""
+    """docs/explanation/water.md: the rectangle's rule (2 x 2 quarters of 2 x 2 Gauss points)
+    errs by under 0.3 % on a spinning plate's friction torque (its integrand |u_t| u_t has a
+    kink where u_t vanishes, at the spin axis)."""
     size = (0.15, 0.002, 0.05)
     got, converged = _subdivided_friction(size, np.array(omega), 0.01, 200)
     err = np.linalg.norm(got - converged) / np.linalg.norm(converged)

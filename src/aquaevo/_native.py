@@ -100,10 +100,9 @@ def engine_timers_off():
     """MuJoCo's stage timers (``mjData.timer``) off inside the block, then as they were.
 
     mujoco 4.0.1 sets ``mjcb_time`` to a steady clock, which every stage of every step reads
-    twice: 14 % of the flatfish's closed-loop step, 30 % of a bare model's (measured on the
-    2-core machine; docs/creature.md, "Speed"). The timers only record durations, so switching them
-    off changes no result; the evaluation does it while it steps (nested blocks and threads
-    share one switch)."""
+    twice: 14 % of the flatfish's closed-loop step, 30 % of a bare model's (studies/cost/). The
+    timers only record durations, so switching them off changes no result; the evaluation does
+    it while it steps (nested blocks and threads share one switch)."""
     ptr = _mjcb_time()
     if ptr is None:
         yield

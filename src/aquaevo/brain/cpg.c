@@ -1,4 +1,4 @@
-// aquaevo.brain's steering CPG (config key `cpg`; plugin.c's top comment and docs/creature.md,
+// aquaevo.brain's steering CPG (config key `cpg`; plugin.c's top comment and docs/explanation/brains.md,
 // "The steering CPG"): no network, one travelling wave whose every servo's bend and beat the
 // light's bearing u and elevation v steer.
 

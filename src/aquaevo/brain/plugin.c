@@ -23,7 +23,7 @@
 // bodies with different numbers of servos share one genome (co-evolution); the defaults (N =
 // the model's actuators, actuator i in slot i) are the same network, bit for bit.
 // With the config key `cpg` = 1 there is no network: a central pattern generator with a steering
-// law (docs/creature.md, "The steering CPG") drives every servo as a position servo. Its inputs
+// law (docs/explanation/brains.md, "The steering CPG") drives every servo as a position servo. Its inputs
 // are the light's bearing u = alpha / pi in [-1, 1] (alpha = atan2(d_z, d_x), d the light from
 // the eyes' mean in the head's frame) and its elevation v = atan2(d_y, |d_xz|) / (pi / 2), and
 //   target_i = L_i tanh(z_i),  z_i = a_s sin(phase + phi_s) + B_s + Ky_s u + Kp_s v  (s: slot)

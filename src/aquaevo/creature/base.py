@@ -45,8 +45,8 @@ def check_substeps(value, limit: int = 64) -> None:
 
 
 # physics steps per 1/60 s control step at least, for a creature without its own ``substeps``, in
-# a water that sheds (docs/swimmers.md, "In the physical water": the flatfish's wide plates
-# shed at their trailing edges, and at 1/120 s its gaits miss the criterion)
+# a water that sheds: the flatfish's wide plates shed at their trailing edges, and at 1/120 s its
+# gaits miss the timestep criterion (studies/physical-water/)
 SHEDDING_SUBSTEPS = 3
 
 
@@ -202,7 +202,7 @@ def effective_inertias(spec: mujoco.MjSpec, joints: list[str]) -> list[float]:
 def add_servos(spec: mujoco.MjSpec, joints: list[str], names: list[str], *,
                time_constant: float, torque, inertias: list[float] | None = None) -> None:
     """Velocity servos on ``joints`` with the project's servo rule: kv_j = I_j / tau, so that
-    every servo answers with the same time constant tau (docs/creature.md), torque-limited
+    every servo answers with the same time constant tau (docs/explanation/brains.md), torque-limited
     (``torque``: one limit for all, N m, or one per joint); ``inertias``: the joints' I_j when
     the caller has them (``effective_inertias`` of this spec), else computed here."""
     torques = [torque] * len(joints) if isinstance(torque, int | float) else list(torque)

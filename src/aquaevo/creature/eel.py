@@ -1,6 +1,6 @@
 """``eel``: an anguilliform swimmer. A long, slender chain of boxes whose hinges turn about the
 body's vertical axis (the world's y at rest), so the whole body undulates sideways, like an eel or
-a lamprey; two eyes on the flanks of the head. Every dimension is justified in docs/swimmers.md.
+a lamprey; two eyes on the flanks of the head. Every dimension is justified in studies/body-plans/.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """``fish``: a carangiform swimmer. A stiff fore-body (head and trunk, one rigid body), then a
 narrowing rear body and peduncle and a tall, thin caudal fin plate, joined by hinges about the
 body's vertical axis (the world's y at rest): only the rear third bends, like a mackerel or a
-jack; two eyes on the flanks of the head. Every dimension is justified in docs/swimmers.md.
+jack; two eyes on the flanks of the head. Every dimension is justified in studies/body-plans/.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ Hinge axes are along z, horizontal and across the body, so the body undulates up
 ray or a flatfish. Dimensions are ours (the paper gives none): a body 0.97 m long, so that the light
 5.5 m ahead is reachable in the 15 s of an episode at about half a body length per second; 4-2.5 cm
 thick plates that shrink towards the tail (the paper's "all of different sizes"), the head the
-widest. See docs/creature.md.
+widest. See docs/reference/creatures.md.
 """
 
 from __future__ import annotations

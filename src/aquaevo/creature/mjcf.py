@@ -1,4 +1,4 @@
-"""``mjcf``: a user's creature from an MJCF file. The contract (docs/swimmers.md, example
+"""``mjcf``: a user's creature from an MJCF file. The contract (docs/reference/creatures.md, example
 ``examples/creature.xml``):
 
 - the worldbody holds exactly one body, the root: the head, placed at the task's start with its

@@ -7,9 +7,9 @@ edge sheds the water's momentum, its faces push at an incidence). A fin hinged a
 only would flap and push nothing forward but its edge's Knoller-Betz share. The bend is passive
 by default (``bend = "passive"``): a torsional spring, a flexible fin, whose lag the water and
 the flap alone make, as in the rays' own fins; ``bend = "active"`` gives it a servo of its own,
-the round-3 ray of four servos. It steers with its fins alone: both together pitch and heave it,
+a ray of four servos. It steers with its fins alone: both together pitch and heave it,
 one against the other rolls and turns it. Two eyes on its back at the front. Every dimension is
-justified in docs/swimmers.md.
+justified in studies/body-plans/.
 """
 
 from __future__ import annotations

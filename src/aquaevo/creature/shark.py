@@ -3,7 +3,7 @@ pitch, hinged about the body's lateral axis (the world's z at rest) like a shark
 or a submarine's bow planes, so that it steers in both planes: its tail turns it (the fish's
 three hinges about the vertical axis) and its fins pitch it and lift it up or down. It keeps the
 fish's ballast, so a righting moment in roll and in pitch, which the fins work against when they
-dive it. Every dimension is justified in docs/swimmers.md.
+dive it. Every dimension is justified in studies/body-plans/.
 """
 
 from __future__ import annotations

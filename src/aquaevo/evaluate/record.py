@@ -48,7 +48,7 @@ class Recording:
     outputs: np.ndarray | None = None  # (T, 2 nact): the network's raw outputs at each control
     # step, before the mapping to (R, Omega), interleaved (R, Omega) actuator by actuator
     inputs: np.ndarray | None = None  # (T, n_in): the network's inputs at each control step (as
-    # scaled by brain.normalize), in docs/creature.md's order
+    # scaled by brain.normalize), in docs/explanation/brains.md's order
     wave_angle: np.ndarray | None = None  # (T, k) rad: the creature's ``wave_joints`` (where it
     # names them: hinges some of which have no servo), else None (joint_angle holds the wave)
 

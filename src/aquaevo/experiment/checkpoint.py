@@ -1,6 +1,6 @@
 """checkpoint.npz: everything a run needs to continue exactly (format in
-aquaevo/experiment/rundir.py's docstring and docs/optimizers.md), written atomically, read back
-with one clear error; the newest intact one of a run directory."""
+aquaevo/experiment/rundir.py's docstring and docs/reference/run-directory.md), written
+atomically, read back with one clear error; the newest intact one of a run directory."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ timestep (2x and 4x the substeps, same control rate) changes by at most 3 % of f
 |f(dt/2) - f(dt)| <= 0.03 f(dt) and |f(dt/4) - f(dt)| <= 0.03 f(dt). Evolved elites are checked
 one by one (``aquaevo validate --run``, and ``aquaevo evolve`` at the end of every run). Genomes
 drawn at random tumble chaotically: about 1 in 6 of them changes by more than 3 % at dt/2, and as
-often again between dt/2 and dt/4 (see docs/creature.md), which is sensitivity, not
+often again between dt/2 and dt/4 (see docs/explanation/timestep.md), which is sensitivity, not
 discretisation error. For random genomes the check is therefore on the median over a handful
 (``aquaevo.tools.gait``); evolved elites (regular gaits) are checked one by one.
 """
@@ -64,4 +64,4 @@ def convergence_warning(result: dict) -> str | None:
     return (f"warning: the elite is not converged in the timestep: its fitness changes by "
             f"{pct(result['change_half_dt'])} at dt/2 and {pct(result['change_quarter_dt'])} at "
             f"dt/4 (f(dt) = {result['fitness']:.2f}; allowed: {100 * result['tolerance']:.0f} %); "
-            f"it may exploit the discretisation (docs/creature.md)")
+            f"it may exploit the discretisation (docs/explanation/timestep.md)")

@@ -78,7 +78,7 @@ def format_phototaxis(doc: dict, start) -> str:
     return "\n".join(lines)
 
 
-# --- the breakdown and the steering of docs/phototaxis.md ------------------------------------
+# --- the breakdown and the steering of docs/howto/phototaxis.md ---------------------------------
 
 AZIMUTH_EDGES = tuple(range(-180, 181, 45))  # deg; 0 = straight ahead, + towards the right (+z)
 ELEVATION_EDGES = (-30, -20, -10, 0, 10, 20, 30)  # deg

@@ -3,8 +3,8 @@ integrator.
 
 The paper steps its world at 1/60 s. Quadratic drag is explicit in MuJoCo (its implicit integrators
 do not differentiate plugin forces), and on thin, light plates one step of 1/60 s is unstable: see
-``docs/water.md`` for the measured limits. A control step is therefore split into ``substeps``
-physics steps of ``control_dt / substeps``.
+``docs/explanation/timestep.md`` for the measured limits. A control step is therefore split into
+``substeps`` physics steps of ``control_dt / substeps``.
 """
 
 from __future__ import annotations

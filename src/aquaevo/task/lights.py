@@ -1,4 +1,4 @@
-"""Lights for training and testing (docs/phototaxis.md).
+"""Lights for training and testing (docs/howto/phototaxis.md).
 
 - ``LightDistribution``: each light at a distance from the start uniform in [lo, hi], an azimuth
   uniform over the full circle about the vertical axis (0: straight ahead, +x), an elevation

@@ -6,11 +6,10 @@
   discretisation error);
 - ``joint_speed_excess``: over an episode, no joint moves more than 20 % faster than the largest
   speed any servo was commanded. A servo chattering against its torque limit or beyond its
-  integrator's stability overshoots by +25 % to factors of 40 (docs/creature.md's timestep table;
-  NOTES-mujoco.md). The bound is taken over the creature, not joint by joint: the water and the
-  neighbouring joints legitimately swing a joint (with the default 8 ms servos, evolved elites
-  reach +16 %, the same at dt, dt/2 and dt/4: physics, not an artefact; round 1's 2 ms servos
-  allowed a bound of 10 %).
+  integrator's stability overshoots by +25 % to factors of 40 (studies/timestep/). The bound is
+  taken over the creature, not joint by joint: the water and the neighbouring joints
+  legitimately swing a joint (with the default 8 ms servos, evolved elites reach +16 %, the same
+  at dt, dt/2 and dt/4: physics, not an artefact).
 """
 
 from __future__ import annotations

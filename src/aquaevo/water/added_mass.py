@@ -1,7 +1,7 @@
 """NumPy twin of the plugin's added mass (``water.added_mass``): Lamb's ellipsoid coefficients
 from SciPy's Carlson integral (the plugin runs its own duplication), each body's 6 x 6 added
 mass assembled from spatial transforms, and the Kirchhoff forces (equations in
-``added_mass.c`` and docs/water.md, "Added mass")."""
+``added_mass.c`` and docs/explanation/water.md, "Added mass")."""
 
 from __future__ import annotations
 

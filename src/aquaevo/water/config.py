@@ -116,6 +116,6 @@ class WaterConfig:
                 for f in fields(self)}
 
 
-# the physical water of examples/water.toml (docs/water.md): the paper's, with occlusion, skin
-# friction (C_f = 0.01), added mass and shedding
+# the physical water of examples/water.toml (docs/explanation/water.md): the paper's, with
+# occlusion, skin friction (C_f = 0.01), added mass and shedding
 PHYSICAL = {"occlusion": True, "skin_friction": 0.01, "added_mass": True, "shedding": True}

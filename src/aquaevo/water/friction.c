@@ -6,7 +6,7 @@
 // points), a convex polygon (a mesh triangle, a covered part of a face) by fanning it
 // into triangles, each with the 7-point degree-5 rule (Dunavant 1985). A face in translation has a
 // constant integrand: exact. The error under rotation is measured in tests/test_water_terms.py and
-// stated in docs/water.md. The NumPy twin uses the same points (water/reference.py).
+// stated in docs/explanation/water.md. The NumPy twin uses the same points (water/reference.py).
 
 #include <math.h>
 

@@ -12,7 +12,7 @@
 // three covers overlapping on one face are not corrected). Spheres and meshes cover nothing
 // (their cross-sections are not polygons); a mesh's triangles are covered by boxes like a box's
 // faces. As the body bends the covers stay where they were at rest (what that misses:
-// docs/water.md, "Occlusion").
+// docs/explanation/water.md, "Occlusion").
 
 #include <math.h>
 #include <stdlib.h>
