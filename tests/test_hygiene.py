@@ -57,3 +57,15 @@ def test_every_docs_or_studies_path_that_the_source_cites_exists():
                for m in cited.findall(p.read_text())
                if not (ROOT / m).exists() and "*" not in m]
     assert not missing, "\n".join(missing)
+
+
+def test_the_package_version_follows_the_changelog():
+    import re
+    import tomllib
+
+    from aquaevo._native import __version__
+
+    released = re.findall(r"^## \[(\d+\.\d+\.\d+)\] - \d{4}-\d{2}-\d{2}$",
+                          (ROOT / "CHANGELOG.md").read_text(), re.MULTILINE)
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert released and released[0] == __version__ == project

@@ -18,7 +18,7 @@ import numpy as np
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
-__version__ = "0.1.0"
+__version__ = "0.5.0"
 
 PLUGINS = ("water", "brain")  # aquaevo.water, aquaevo.brain
 
