@@ -56,7 +56,7 @@ picture: setup
 # the suite in two passes (pyproject.toml, markers): all but Ray's tests on two workers, then
 # Ray's alone; and the docs
 test: setup docs
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks studies
 	$(BIN)/python -m pytest -n 2 -m "not ray"
 	$(BIN)/python -m pytest -m ray
 
