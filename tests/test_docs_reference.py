@@ -121,3 +121,9 @@ def test_the_cli_page_lists_every_command_and_flag():
     ((), "[]"), (((0.3, 0.04), (1.0, 2.0)), "[[0.3, 0.04], [1.0, 2.0]]")])
 def test_defaults_are_written_as_toml_writes_them(value, toml):
     assert reference.toml_value(value) == toml
+
+
+def test_a_flag_help_links_the_config_keys_it_names():
+    text = reference.linked("run.seed (default 0); map_elites.population_x, not xrun.seed",
+                            {"run.seed", "map_elites.population"})
+    assert text == "{confval}`run.seed` (default 0); map\\_elites.population\\_x, not xrun.seed"

@@ -6,7 +6,7 @@ dataclasses and their fields' metadata).
 the tests can check them; ``setup(app)`` is the Sphinx extension, whose directives
 ``aquaevo-cli`` and ``aquaevo-config`` put that Markdown where they stand. A config key is a
 ``confval`` object (``{confval}`water.density``` links to it), a flag an ``option`` of its
-``program`` (``{option}`aquaevo evolve --seed```).
+``program`` (``{option}`aquaevo evolve --seed```); a flag's help links the keys it names.
 
 A settings field's metadata: ``doc`` (what it is), ``unit`` (SI, or ``-`` for none) and,
 optionally, ``valid`` (the values its validation accepts, when its type alone does not say).
@@ -19,6 +19,8 @@ import argparse
 import dataclasses
 import json
 import math
+import re
+import sys
 import types
 import typing
 
@@ -27,7 +29,8 @@ INTROS = {
     "physics": "The control step, its physics substeps and the integrator, shared by every "
                "simulation.",
     "creature": "The body: ``kind`` chooses one of the kinds below, each with its own keys "
-                "(a key of another kind is refused by name).",
+                "(a key of another kind is refused by name); [the creatures](creatures.md) "
+                "describes them.",
     "task": "The world (y up, the bottom at y = 0), the light, the episode and the training "
             "lights. Fitness, eq. (4), minimised: the sum over control steps t = 0..steps and "
             "over the two eyes of the distance to the light, in m.",
@@ -210,9 +213,10 @@ def config_markdown() -> str:
                             "creature.kind")
             for kind, kcls in classes:
                 out += [f"(config-creature-{kind})=", f"### `kind = \"{kind}\"`", ""]
-                doc = (__import__(kcls.__module__, fromlist=["_"]).__doc__ or "").strip()
-                if doc:
-                    out += [_rst_literals(" ".join(doc.split("\n\n")[0].split())), ""]
+                doc = " ".join((sys.modules[kcls.__module__].__doc__ or "").split())
+                first = re.match(r"(.*?\.)(\s|$)", doc)
+                if first:
+                    out += [_rst_literals(first.group(1)), ""]
                 for key in keys_of(kcls, f"creature.{kind}"):
                     out += _confval(key, f"creature.{kind}.{key.name}")
         else:
@@ -237,6 +241,19 @@ def _help_of(parser: argparse.ArgumentParser, action: argparse.Action) -> str:
     return " ".join(parser._get_formatter()._expand_help(action).split())
 
 
+def linked(text: str, keys: set[str]) -> str:
+    """Plain text as MyST, each config key it names (``run.seed``) a link to the key."""
+    if not keys:
+        return escape(text)
+    names = "|".join(map(re.escape, sorted(keys, key=len, reverse=True)))
+    pattern = re.compile(rf"(?<![\w.])({names})(?!\w)")
+    out, at = [], 0
+    for m in pattern.finditer(text):
+        out += [escape(text[at:m.start()]), f"{{confval}}`{m.group(1)}`"]
+        at = m.end()
+    return "".join(out + [escape(text[at:])])
+
+
 def _signature(action: argparse.Action) -> str:
     if not action.option_strings:
         return action.metavar or action.dest
@@ -251,7 +268,8 @@ def _signature(action: argparse.Action) -> str:
     return ", ".join(f"{s} {metavar}" for s in action.option_strings)
 
 
-def _command(parser: argparse.ArgumentParser, prog: str, level: int) -> list[str]:
+def _command(parser: argparse.ArgumentParser, prog: str, level: int,
+             keys: set[str] = frozenset()) -> list[str]:
     sub = " " in prog  # -h, --help: listed once, at the top
     out = [f"(cli-{'-'.join(prog.split()[1:]) or 'aquaevo'})=", f"{'#' * level} `{prog}`", ""]
     if parser.description:
@@ -269,7 +287,7 @@ def _command(parser: argparse.ArgumentParser, prog: str, level: int) -> list[str
             if group.description:
                 out += [escape(" ".join(group.description.split())), ""]
         for action in actions:
-            out += [f"```{{option}} {_signature(action)}", escape(_help_of(parser, action)),
+            out += [f"```{{option}} {_signature(action)}", linked(_help_of(parser, action), keys),
                     "```", ""]
     return out
 
@@ -282,11 +300,13 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None, prog: str = "aqu
 
         parser = build_parser()
     parser.prog = prog
-    out = _command(parser, prog, 2)
+    keys = {f"{k.section}.{k.name}" for k in all_keys() if "." not in k.section}
+    keys.add("creature.kind")
+    out = _command(parser, prog, 2, keys)
     for name, sub in _subcommands(parser).items():
-        out += _command(sub, f"{prog} {name}", 2)
+        out += _command(sub, f"{prog} {name}", 2, keys)
         for subname, subsub in _subcommands(sub).items():
-            out += _command(subsub, f"{prog} {name} {subname}", 3)
+            out += _command(subsub, f"{prog} {name} {subname}", 3, keys)
     return "\n".join(out)
 
 

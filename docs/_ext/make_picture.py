@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-import aquaevo  # noqa: F401  (before MuJoCo: it sets MUJOCO_GL=egl without a display)
-from aquaevo.experiment.rundir import load_elite, saved_settings
+import aquaevo  # (before MuJoCo: it sets MUJOCO_GL=egl without a display)
 from aquaevo.task.world import build_world
 from aquaevo.tools.replay import render_frames
 
@@ -28,9 +27,9 @@ COLOURS = 64  # one palette for every frame: a small file, no flicker
 
 def frames(run_dir: Path) -> list[np.ndarray]:
     """(height, width, 3) uint8 frames of the elite's episode, FPS a simulated second."""
-    settings = saved_settings(run_dir)
-    genome, _ = load_elite(run_dir, settings.episode.genome_size)
-    episode, body_genome = settings.episode.body_of(genome)
+    run = aquaevo.load_run(run_dir)
+    genome, _ = run.genome()
+    episode, body_genome = run.settings.episode.body_of(genome)  # (the evolved body's own)
     world = build_world(episode)
     every = max(1, round(1 / (episode.physics.control_dt * FPS)))
     return [frame for _, frame in render_frames(world, body_genome, every=every,
