@@ -10,9 +10,9 @@ directory left behind, and one line on stderr naming what is wrong (exit status 
 (cheaply: one generation of 12, 30 steps) and must leave a complete run directory.
 
 Most examples call ``aquaevo.cli.main`` in-process (an exception escaping it is the traceback);
-a few run the real command in a subprocess. The strategies that still find bugs (extreme numbers
-in a config, nan and inf in a creature) are properties of their own, xfail(strict), beside a
-minimal repro of each bug (test_open_bug): when one is fixed, its xfail fails, to be removed.
+a few run the real command in a subprocess. Extreme numbers in a config and nan and inf in a
+creature are properties of their own, beside a minimal repro of each bug they found
+(test_found_bug: the regression tests).
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ RETYPED = st.sampled_from(["", "fast", "1.5", "true", 0, 1, -3, 2.5, True, False
                            ["a"], {"x": 1}, {}, datetime.date(2026, 12, 24),
                            datetime.time(12, 30)])
 # out of range by sign or zero; the extremes (EXTREME_INT, EXTREME_FLOAT: non-finite, huge, tiny)
-# still find bugs and have a property of their own (test_extreme_numbers_in_config). Nothing so
+# have a property of their own (test_extreme_numbers_in_config). Nothing so
 # large that a valid setting would simulate for long: that is a cost, not bad input
 BAD_INT = st.sampled_from([-1, 0, 65, -(2**63)])
 BAD_FLOAT = st.sampled_from([-1.0, 0.0, -0.0, -2.5])
@@ -185,7 +185,7 @@ def config_texts(draw) -> tuple[str, str]:
 
 # --- MJCF mutations -------------------------------------------------------------------------
 
-# finite bad numbers; NON_FINITE (test_non_finite_numbers_in_creature, bugs still open) apart
+# finite bad numbers; NON_FINITE (test_non_finite_numbers_in_creature) apart
 BAD_NUMBER = st.sampled_from(["0", "-1", "-0.5", "2", "1e-308", "x", "", "0x10"])
 NON_FINITE = st.sampled_from(["nan", "inf", "-inf", "1e308", "-1e308", "NaN"])
 BAD_WORD = st.sampled_from(["", "cylinder", "capsule", "plane", "ellipsoid", "slide", "ball",
@@ -470,16 +470,13 @@ def test_api_overrides(overrides):
         _evolve_api(Path(tmp), **overrides)
 
 
-# --- strategies that still find bugs (each has a minimal repro below) ----------------------
-# (no shrinking: the failing example is printed as found, and the minimal repros say more)
-OPEN_BUG = settings(FUZZ, max_examples=25, phases=[Phase.explicit, Phase.generate],
+# --- extreme numbers (the bugs they found have a minimal repro each below) -----------------
+# (no shrinking: a failing example is printed as found)
+EXTREME = settings(FUZZ, max_examples=25, phases=[Phase.explicit, Phase.generate],
                     report_multiple_bugs=False)
 
 
-@pytest.mark.xfail(strict=True, reason="non-finite, huge and tiny numbers pass the settings' "
-                   "checks and fail later (directory left behind, multi-line MuJoCo errors, "
-                   "MemoryError): test_open_bug's config cases")
-@OPEN_BUG
+@EXTREME
 @given(extreme_configs())
 def test_extreme_numbers_in_config(case):
     """One number of a valid config made extreme (nan, inf, 1e300, 1e-300, 2**63 - 1, ...):
@@ -487,10 +484,7 @@ def test_extreme_numbers_in_config(case):
     _config_case(*case, api=False)
 
 
-@pytest.mark.xfail(strict=True, reason="check_file accepts nan and inf in a creature's numbers, "
-                   "which fail later (directory left behind, a message that names nothing): "
-                   "test_open_bug's mjcf cases")
-@OPEN_BUG
+@EXTREME
 @given(creature_texts(numbers=NON_FINITE, ops=("number",), cut=False), HOW)
 def test_non_finite_numbers_in_creature(text, how):
     """A creature's numbers made nan, inf or 1e308: refused in one line naming the file, or run."""
@@ -508,7 +502,6 @@ def _repro_config(tmp: Path, text: str) -> list[str]:
     return ["--config", str(tmp / "bad.toml")]
 
 
-@pytest.mark.xfail(strict=True, reason="open bugs found by this file (see each case's id)")
 @pytest.mark.parametrize("make", [
     # a traceback: creature_from_dict's `kind not in KINDS` on a list
     pytest.param(lambda t: _repro_config(t, "[creature]\nkind = []\n"), id="kind-list"),
@@ -531,7 +524,7 @@ def _repro_config(tmp: Path, text: str) -> list[str]:
     pytest.param(lambda t: _repro_creature(t, 'pos="-0.24 0 0"', 'pos="inf 0 0"'),
                  id="mjcf-body-pos-inf"),
 ])
-def test_open_bug(make):
+def test_found_bug(make):
     """Each bug the strategies above found, at its smallest: evolve must refuse it with one
     line (exit 2) and leave no directory behind."""
     with tempfile.TemporaryDirectory() as tmp:

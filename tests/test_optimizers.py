@@ -180,7 +180,8 @@ def test_settings_are_checked():
                             ({"population": 1}, "cmaes.population must be an integer >= 2"),
                             ({"restarts": -1}, "cmaes.restarts must be an integer >= 0"),
                             ({"incpopsize": 0.5}, "cmaes.incpopsize must be >= 1"),
-                            ({"init_best_of": 0}, "cmaes.init_best_of must be an integer >= 1")]:
+                            ({"init_best_of": 0},
+                             "cmaes.init_best_of must be an integer in 1..10,000")]:
         with pytest.raises(ValueError, match=message):
             CMAESSettings(**kwargs)
     with pytest.raises(ValueError, match="has 3000 genes, more than its limit of 2500"):

@@ -31,7 +31,8 @@ def test_physics_settings():
     model = spec.compile()
     assert model.opt.timestep == pytest.approx(1 / 240)
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    for bad, message in [({"substeps": 0}, "physics.substeps must be an integer >= 1"),
+    for bad, message in [({"substeps": 0}, "physics.substeps must be an integer in 1..1,000,000"),
+                         ({"substeps": 1_000_001}, "physics.substeps must be an integer in 1"),
                          ({"substeps": 2.5}, "physics.substeps"),
                          ({"integrator": "verlet"}, "physics.integrator must be one of"),
                          ({"control_dt": 0}, "physics.control_dt")]:

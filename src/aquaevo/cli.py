@@ -7,6 +7,12 @@ import json
 import sys
 
 
+def _error(command: str, err: Exception) -> None:
+    """The one line of a refused command (a message of several lines, e.g. MuJoCo's, joined)."""
+    print(f"aquaevo {command}: error: {' '.join(str(err).split())}", file=sys.stderr,
+          flush=True)
+
+
 def _validate(args: argparse.Namespace) -> int:
     from aquaevo.experiment.errors import RunError
     from aquaevo.tools.validate import format_table, run_checks, summary
@@ -19,7 +25,7 @@ def _validate(args: argparse.Namespace) -> int:
             water = load_settings(args.config).water
         checks = run_checks(water, runs=tuple(args.run or ()))
     except (RunError, ValueError, OSError) as err:
-        print(f"aquaevo validate: error: {err}", file=sys.stderr)
+        _error("validate", err)
         return 2
     doc = summary(checks)
     if args.json:
@@ -92,7 +98,7 @@ def _evolve(args: argparse.Namespace) -> int:
     except ClusterLost as err:
         _exit_now("evolve", err)
     except (RunError, ValueError) as err:
-        print(f"aquaevo evolve: error: {err}", file=sys.stderr)
+        _error("evolve", err)
         return 2
     except KeyboardInterrupt:
         kept = (f"the generations done are kept in {run_dir}; continue with: aquaevo evolve "
@@ -134,7 +140,7 @@ def _exit_now(command: str, err: Exception) -> None:
     handlers could wait on it."""
     import os
 
-    print(f"aquaevo {command}: error: {err}", file=sys.stderr, flush=True)
+    _error(command, err)
     sys.stdout.flush()
     os._exit(2)
 
@@ -158,7 +164,7 @@ def _sweep(args: argparse.Namespace) -> int:
     except ClusterLost as err:
         _exit_now("sweep", err)
     except (RunError, ValueError) as err:
-        print(f"aquaevo sweep: error: {err}", file=sys.stderr)
+        _error("sweep", err)
         return 2
     if failed:
         print(f"aquaevo sweep: {_plural(len(failed), 'run')} failed: {', '.join(failed)}",
@@ -203,7 +209,7 @@ def _load_run(command: str, run_dir):
     try:
         return Run(run_dir)
     except (RunError, ValueError) as err:
-        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
+        _error(command, err)
         raise _Refused from None
 
 
@@ -214,7 +220,7 @@ def _refusing(command: str, call):
     try:
         return call()
     except (RunError, ValueError) as err:
-        print(f"aquaevo {command}: error: {err}", file=sys.stderr)
+        _error(command, err)
         raise _Refused from None
 
 
@@ -286,7 +292,7 @@ def _export(args: argparse.Namespace) -> int:
     try:
         path = export_creature(episode.creature, Path(args.out), start=episode.task.start)
     except ValueError as err:
-        print(f"aquaevo export: error: {err}", file=sys.stderr)
+        _error("export", err)
         return 2
     print(f"body: {path} (aquaevo evolve --creature {path})")
     return 0

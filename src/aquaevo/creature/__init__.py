@@ -41,7 +41,7 @@ def creature_from_dict(values: dict, coerce, *, base_dir: Path | None = None) ->
     ``base_dir`` (the config file's folder)."""
     values = dict(values)
     kind = values.pop("kind", "flatfish")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise ValueError(f"creature.kind must be one of {', '.join(map(repr, KINDS))}, got "
                          f"{kind!r}")
     cls = KINDS[kind]

@@ -112,6 +112,22 @@ def open_spec(path: Path) -> mujoco.MjSpec:
     return spec
 
 
+# attributes that hold names, not numbers (a name may read as a number: "inf")
+NAME_ATTRIBUTES = frozenset({"name", "class", "childclass", "joint", "joint1", "joint2", "target",
+                             "site", "body", "body1", "body2", "mesh", "material", "texture",
+                             "file", "meshdir", "texturedir", "tendon", "objname", "parent",
+                             "geom", "geom1", "geom2", "plugin", "instance", "key", "value"})
+
+
+def _finite_numbers(value: str) -> bool:
+    """False when ``value`` is a list of numbers one of which is not finite."""
+    try:
+        numbers = [float(v) for v in value.split()]
+    except ValueError:
+        return True  # words, not numbers: MuJoCo's parser judges them
+    return all(math.isfinite(v) for v in numbers)
+
+
 def check_file(path: Path) -> CreatureFile:
     """Parse and check a creature file; ValueError with one line naming what is wrong."""
     where = f"creature file {path}"
@@ -139,6 +155,12 @@ def check_file(path: Path) -> CreatureFile:
         if el.tag in ("plugin", "instance") and el.get("plugin", "").startswith("aquaevo."):
             raise ValueError(f"{where}: the plugin {el.get('plugin')} is not allowed in a "
                              f"creature (the run adds the water and the brain); remove it")
+        for attr, value in el.attrib.items():
+            if attr not in NAME_ATTRIBUTES and not _finite_numbers(value):
+                label = f" name=\"{el.get('name')}\"" if el.get("name") else ""
+                raise ValueError(f"{where}: <{el.tag}{label}> {attr}=\"{value}\" holds a number "
+                                 "that is not finite (nan, inf or beyond a double); give finite "
+                                 "numbers")
     try:
         spec = open_spec(path)
     except ValueError as err:

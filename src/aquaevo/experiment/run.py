@@ -17,6 +17,8 @@ from aquaevo.creature.base import servo_stability
 from aquaevo.evaluate.backend import Backend, make_evaluator
 from aquaevo.evaluate.ray import RayError, RayLost
 from aquaevo.experiment.checkpoint import (
+    CHECKPOINT,
+    PREVIOUS,
     Checkpoint,
     checkpoint_every,
     newest_checkpoint,
@@ -32,8 +34,10 @@ from aquaevo.experiment.rundir import (
     RunLog,
     csv_line,
     discard_new,
+    first_missing,
     history_row,
     prepare_new,
+    refuse_existing,
     rewrite_generations,
     saved_settings,
     settings_difference,
@@ -62,9 +66,20 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
         if settings is not None and settings != saved:
             saved = extended(run_dir, saved, settings)
         settings = saved
-    else:
-        created = not run_dir.exists()
+        return _evolve(settings, run_dir, threads, True, progress, warn, backend)
+    refuse_existing(run_dir, force=force)
+    created = first_missing(run_dir)
+    try:
         settings = prepare_new(run_dir, settings or Settings(), force=force)
+        return _evolve(settings, run_dir, threads, False, progress, warn, backend)
+    except BaseException:  # (a bad setting found late, Ctrl-C, a lost cluster): a run that
+        # never wrote a checkpoint leaves nothing behind, and a retry starts afresh
+        if not any((run_dir / name).exists() for name in (CHECKPOINT, PREVIOUS)):
+            discard_new(run_dir, created)
+        raise
+
+
+def _evolve(settings, run_dir, threads, resume, progress, warn, backend) -> dict:
     log = RunLog(run_dir / LOG)
     for line in creature_warnings(settings):
         log(line)
@@ -82,8 +97,6 @@ def evolve(settings: Settings | None, run_dir: str | Path, *, threads: int | Non
     try:
         evaluator, release = make_evaluator(settings.episode, threads, backend)
     except (RayLost, RayError) as err:
-        if not resume:  # nothing was computed: leave no run behind (a retry starts afresh)
-            discard_new(run_dir, created)
         raise (ClusterLost if isinstance(err, RayLost) else RunError)(str(err)) from None
     try:
         summary = _generations(settings, run_dir, log, opt, lights, evaluator, resume, threads,

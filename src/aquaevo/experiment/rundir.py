@@ -240,15 +240,21 @@ def settings_difference(a: Settings, b: Settings) -> list[str]:
     return out
 
 
-def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
-    """Create (or, with ``force``, empty) the run directory and write its config; the
-    settings of the run (an MJCF creature: its copy in the run directory)."""
+def refuse_existing(run_dir: Path, *, force: bool) -> None:
+    """A RunError when ``run_dir`` cannot take a new run: not a directory, or it holds a run
+    (unless ``force``)."""
     if run_dir.exists() and not run_dir.is_dir():
         raise RunError(f"--out {run_dir} exists and is not a directory")
     existing = [n for n in RUN_FILES if (run_dir / n).exists()]
     if existing and not force:
         raise RunError(f"{run_dir} already holds a run ({', '.join(existing)}); resume it with "
                        f"--resume {run_dir}, or start over with --force")
+
+
+def prepare_new(run_dir: Path, settings: Settings, *, force: bool) -> Settings:
+    """Create (or, with ``force``, empty) the run directory and write its config; the
+    settings of the run (an MJCF creature: its copy in the run directory)."""
+    refuse_existing(run_dir, force=force)
     run_dir.mkdir(parents=True, exist_ok=True)
     for name in (*RUN_FILES, CHECKPOINT + ".tmp", ELITE + ".tmp", CREATURE_FILE):
         (run_dir / name).unlink(missing_ok=True)
@@ -271,17 +277,33 @@ def rewrite_generations(run_dir: Path, generations: int) -> None:
     atomic_write_text(run_dir / CONFIG, CONFIG_HEADER + tomli_w.dumps(doc))
 
 
-def discard_new(run_dir: Path, created: bool) -> None:
-    """Undo ``prepare_new`` for a run that could not start: its files go, and the directory too
-    when ``created`` (it did not exist before) and nothing else is in it."""
-    for name in (*RUN_FILES, CREATURE_FILE):
+def first_missing(run_dir: Path) -> Path | None:
+    """The outermost folder of ``run_dir``'s path that does not exist yet (what making it
+    creates), or None."""
+    missing = None
+    for folder in (run_dir, *run_dir.parents):
+        if folder.exists():
+            break
+        missing = folder
+    return missing
+
+
+def discard_new(run_dir: Path, created: Path | None) -> None:
+    """Undo ``prepare_new`` for a run that could not start: its files go, and the folders it
+    made (from ``run_dir`` up to ``created``, ``first_missing``'s) where nothing else is in
+    them."""
+    for name in (*RUN_FILES, CREATURE_FILE, CHECKPOINT + ".tmp", ELITE + ".tmp"):
         (run_dir / name).unlink(missing_ok=True)
     shutil.rmtree(run_dir / MESH_FOLDER, ignore_errors=True)
-    if created:
+    if created is None:
+        return
+    for folder in (run_dir, *run_dir.parents):
         try:
-            run_dir.rmdir()
+            folder.rmdir()
         except OSError:  # not empty: the user's files stay
-            pass
+            return
+        if folder == created:
+            return
 
 
 def load_genome(path: Path, size: int) -> tuple[np.ndarray, dict]:

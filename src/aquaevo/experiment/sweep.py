@@ -113,8 +113,8 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         done = "kept"
     elif (run_dir / CHECKPOINT).exists() or (run_dir / "checkpoint.prev.npz").exists():
         evolve(job.settings, run_dir, threads=threads, resume=True, progress=progress)
-        done = (f"extended to {job.settings.run.generations} generations" if extended
-                else "resumed")
+        done = (f"resumed (extended to {job.settings.run.generations} generations)"
+                if extended else "resumed")
     else:
         evolve(job.settings, run_dir, threads=threads, force=True, progress=progress)
         done = "ran"

@@ -33,6 +33,9 @@ from aquaevo.optim.base import BestTracker, Sampler, check_fitness
 MAX_FULL_GENES = 2500
 
 
+MAX_BEST_OF = 10_000  # cmaes.init_best_of: generation 0's draws, each a genome in memory
+
+
 @dataclass(frozen=True)
 class CMAESSettings:
     sigma0: float = field(default=0.5, metadata={
@@ -47,7 +50,7 @@ class CMAESSettings:
         "unit": "-", "valid": "> 0",
         "doc": "the initial mean: weights N(0, init_sigma^2), phases U[0, 2 pi)"})
     init_best_of: int = field(default=1, metadata={
-        "unit": "-", "valid": ">= 1",
+        "unit": "-", "valid": f"1 to {MAX_BEST_OF:,}",
         "doc": "> 1: generation 0 is that many draws of the initial distribution, and the "
                "strategy starts at the best of them (1: at one draw)"})
 
@@ -68,8 +71,9 @@ class CMAESSettings:
         if isinstance(r, bool) or not isinstance(r, int) or r < 0:
             raise ValueError(f"cmaes.restarts must be an integer >= 0, got {r!r}")
         b = self.init_best_of
-        if isinstance(b, bool) or not isinstance(b, int) or b < 1:
-            raise ValueError(f"cmaes.init_best_of must be an integer >= 1, got {b!r}")
+        if isinstance(b, bool) or not isinstance(b, int) or not 1 <= b <= MAX_BEST_OF:
+            raise ValueError(f"cmaes.init_best_of must be an integer in 1..{MAX_BEST_OF:,} "
+                             f"(draws of generation 0), got {b!r}")
 
 
 def check_size(kind: str, n: int) -> None:

@@ -16,13 +16,16 @@ import mujoco
 INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
 
 
+MAX_SUBSTEPS = 1_000_000  # the brain plugin's limit (its config key substeps)
+
+
 @dataclass(frozen=True)
 class PhysicsSettings:
     control_dt: float = field(default=1.0 / 60.0, metadata={
         "unit": "s", "valid": "in (0, 1)",
         "doc": "one step of the paper: one controller update"})
     substeps: int = field(default=2, metadata={
-        "unit": "-", "valid": ">= 1",
+        "unit": "-", "valid": f"1 to {MAX_SUBSTEPS:,}",
         "doc": "physics steps per control step (2: dt = 1/120 s); a creature with its own "
                "substeps overrides it"})
     integrator: str = field(default="rk4", metadata={
@@ -35,8 +38,9 @@ class PhysicsSettings:
             raise ValueError(f"physics.control_dt must be a number of seconds in (0, 1), got "
                              f"{self.control_dt!r}")
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or \
-                self.substeps < 1:
-            raise ValueError(f"physics.substeps must be an integer >= 1, got {self.substeps!r}")
+                not 1 <= self.substeps <= MAX_SUBSTEPS:
+            raise ValueError(f"physics.substeps must be an integer in 1..{MAX_SUBSTEPS:,}, got "
+                             f"{self.substeps!r}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"physics.integrator must be one of {', '.join(INTEGRATORS)}, got "
                              f"{self.integrator!r}")

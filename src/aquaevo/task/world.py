@@ -32,18 +32,24 @@ def _vec3(value, name: str) -> tuple[float, float, float]:
         vec = tuple(float(v) for v in value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be three numbers (x, y, z in m), got {value!r}") from None
-    if len(vec) != 3 or not all(math.isfinite(v) for v in vec):
-        raise ValueError(f"{name} must be three finite numbers (x, y, z in m), got {value!r}")
+    if len(vec) != 3 or not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in vec):
+        raise ValueError(f"{name} must be three finite numbers (x, y, z in m, each within "
+                         f"+-{MAX_COORDINATE:,.0f} m), got {value!r}")
     return vec
+
+
+MAX_COORDINATE = 1e4  # m: a start or light farther from the origin overflows no sum, but is no
+# swimming task
 
 
 @dataclass(frozen=True)
 class TaskSettings:
     start: tuple[float, float, float] = field(default=(0.0, 5.0, 0.0), metadata={
-        "unit": "m", "valid": "x, y, z (y up, the bottom at y = 0)",
+        "unit": "m", "valid": "x, y, z (y up, the bottom at y = 0), each within +-10,000",
         "doc": "the head's centre at t = 0"})
     light: tuple[float, float, float] = field(default=(5.5, 5.0, 0.0), metadata={
-        "unit": "m", "valid": "x, y, z", "doc": "the light that fitness, eq. (4), measures to"})
+        "unit": "m", "valid": "x, y, z, each within +-10,000",
+        "doc": "the light that fitness, eq. (4), measures to"})
     steps: int = field(default=900, metadata={
         "unit": "-", "valid": ">= 1", "doc": "control steps per episode (900: 15 s at 1/60 s)"})
     bottom_contact: bool = field(default=False, metadata={
@@ -305,7 +311,11 @@ def build_world(settings: EpisodeSettings | None = None, *, brain: bool = True,
     if settings.morphology.evolve:
         raise ValueError("an episode whose body evolves has a world per genome: build the "
                          "world of EpisodeSettings.body_of(genome)[0]")
-    model = build_spec(settings, brain=brain, external=external).compile()
+    try:
+        model = build_spec(settings, brain=brain, external=external).compile()
+    except ValueError as err:  # MuJoCo's compiler: its message on one line, the body named
+        raise ValueError(f"the creature ({settings.creature.kind}) cannot be built: "
+                         + " ".join(str(err).split())) from None
     sites = tuple(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
                   for n in settings.creature.sensor_names)
     state = slice(0, 0)
