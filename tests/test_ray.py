@@ -343,7 +343,7 @@ def test_sweep_locally_and_on_ray(tmp_path):
     cfg3 = ray_out / "alpha-seed3" / "config.toml"
     cfg3.write_text(cfg3.read_text().replace("generations = 3", "generations = 5"))
     bad = aquaevo("sweep", "--config", a, "--seeds", "2-3", "--out", ray_out, check=False)
-    assert bad.returncode == 1 and "1 run(s) failed: alpha-seed3" in bad.stderr
+    assert bad.returncode == 1 and "1 run failed: alpha-seed3" in bad.stderr
     # a config changed under finished runs: those runs are refused by name, not kept
     a.write_text(a.read_text().replace("steps = 40", "steps = 50"))
     changed = aquaevo("sweep", "--config", a, "--seeds", "0", "--out", out, check=False)
