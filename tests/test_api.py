@@ -213,7 +213,9 @@ def test_outputs_say_lower_is_better_with_the_unit_and_count_right(tmp_path):
 
 
 def test_ctrl_c_is_one_line_and_leaves_nothing_half_written(tmp_path):
-    aquaevo.evolve(config(tmp_path, 1).parent / config(tmp_path, 1).name, out=tmp_path / "r")
+    cfg = config(tmp_path, 1)  # an episode of 10 s: its video takes seconds to render
+    cfg.write_text(cfg.read_text().replace("steps = 40", "steps = 600"))
+    aquaevo.evolve(cfg, out=tmp_path / "r")
     proc = subprocess.Popen([sys.executable, "-m", "aquaevo.cli", "replay", str(tmp_path / "r"),
                              "--video", "--out", str(tmp_path / "v")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -544,6 +544,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except KeyboardInterrupt:
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # (a second Ctrl-C while it says so)
         command = next((a for a in argv if not a.startswith("-")), "")
         kept = _INTERRUPTED.get(command, "every file it wrote is whole (each is written "
                                          "beside its name, then renamed), none half-written; "
