@@ -125,8 +125,8 @@ def extended(run_dir: Path, saved: Settings, asked: Settings) -> Settings:
                        f"shorten it (a larger number extends it)")
     if saved.optimizer.kind == "nevergrad":
         raise RunError(f"{run_dir} cannot be extended: nevergrad's optimizers fix their budget "
-                       f"({have} generations x the population) when built; start a new run "
-                       f"with --generations {want}")
+                       f"({have} generation{'' if have == 1 else 's'} x the population) when "
+                       f"built; start a new run with --generations {want}")
     rewrite_generations(run_dir, want)
     return saved_settings(run_dir)
 
