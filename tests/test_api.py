@@ -213,12 +213,14 @@ def test_outputs_say_lower_is_better_with_the_unit_and_count_right(tmp_path):
 
 
 def test_ctrl_c_is_one_line_and_leaves_nothing_half_written(tmp_path):
-    cfg = config(tmp_path, 1)  # an episode of 10 s: its video takes seconds to render
-    cfg.write_text(cfg.read_text().replace("steps = 40", "steps = 600"))
+    cfg = config(tmp_path, 1)  # an episode of 30 s: its video takes seconds to render
+    cfg.write_text(cfg.read_text().replace("steps = 40", "steps = 1800"))
     aquaevo.evolve(cfg, out=tmp_path / "r")
     proc = subprocess.Popen([sys.executable, "-m", "aquaevo.cli", "replay", str(tmp_path / "r"),
                              "--video", "--out", str(tmp_path / "v")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            # (a test runner's worker may ignore SIGINT, which a child inherits)
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not (tmp_path / "v" / "replay.html").exists() and time.monotonic() < deadline:
         time.sleep(0.02)

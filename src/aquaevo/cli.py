@@ -534,6 +534,7 @@ def _joined(argv: list[str]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    called_with = argv
     argv = _joined(list(sys.argv[1:] if argv is None else argv))
     try:
         args = build_parser().parse_args(argv)
@@ -546,13 +547,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         import signal
 
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # (a second Ctrl-C while it says so)
+        before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # (a second Ctrl-C meanwhile)
         command = next((a for a in argv if not a.startswith("-")), "")
         kept = _INTERRUPTED.get(command, "every file it wrote is whole (each is written "
                                          "beside its name, then renamed), none half-written; "
                                          "run it again to redo it")
         print(f"\naquaevo{' ' + command if command else ''}: interrupted; {kept}",
-              file=sys.stderr)
+              file=sys.stderr, flush=True)
+        if called_with is not None:  # (called in a process that goes on: as it was)
+            signal.signal(signal.SIGINT, before)
         return 130
 
 
