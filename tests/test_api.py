@@ -159,6 +159,11 @@ def test_a_nevergrad_run_cannot_be_extended_and_says_why(tmp_path):
     assert out.returncode == 2 and "nevergrad's optimizers fix their budget" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
     assert "generations = 1" in (tmp_path / "ng" / "config.toml").read_text()
+    out = cli("sweep", "--config", cfg, "--seeds", "0", "--out", tmp_path / "s", "--quiet")
+    out = cli("sweep", "--config", cfg, "--seeds", "0", "--generations", 2, "--out",
+              tmp_path / "s", check=False)  # a sweep extends through evolve, which refuses
+    assert out.returncode == 1 and "nevergrad's optimizers fix their budget" in out.stderr
+    assert "generations = 1" in next((tmp_path / "s").glob("*-seed0/config.toml")).read_text()
 
 
 def test_sweep_takes_the_run_flags(tmp_path):

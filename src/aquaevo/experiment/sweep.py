@@ -30,7 +30,6 @@ from aquaevo.experiment.rundir import (
     HISTORY,
     load_elite,
     read_history,
-    rewrite_generations,
     saved_settings,
     settings_difference,
 )
@@ -99,22 +98,22 @@ def run_job(job: Job, out: Path, threads: int | None, progress: bool = False) ->
         if saved.creature.kind == job.settings.creature.kind == "mjcf" and \
                 saved.creature.sha256 == job.settings.creature.sha256:  # the run's own copy
             job = replace(job, settings=replace(job.settings, creature=saved.creature))
-        if saved != job.settings and replace_settings(
-                saved, run={"generations": job.settings.run.generations}) == job.settings \
-                and job.settings.run.generations > saved.run.generations:
-            rewrite_generations(run_dir, job.settings.run.generations)  # it continues
-            saved = saved_settings(run_dir)
-            extended = True
         if saved != job.settings:
-            raise RunError(f"{run_dir} was run with other settings than its config now gives ("
-                           + "; ".join(settings_difference(saved, job.settings))
-                           + "): move it away, or sweep into another --out")
-    if finished(run_dir):
+            extended = replace_settings(
+                saved, run={"generations": job.settings.run.generations}) == job.settings \
+                and job.settings.run.generations > saved.run.generations
+            if not extended:
+                raise RunError(f"{run_dir} was run with other settings than its config now "
+                               "gives (" + "; ".join(settings_difference(saved, job.settings))
+                               + "): move it away, or sweep into another --out")
+    if extended:  # more generations: evolve extends it (or says why it cannot)
+        evolve(job.settings, run_dir, threads=threads, resume=True, progress=progress)
+        done = f"resumed (extended to {job.settings.run.generations} generations)"
+    elif finished(run_dir):
         done = "kept"
     elif (run_dir / CHECKPOINT).exists() or (run_dir / "checkpoint.prev.npz").exists():
         evolve(job.settings, run_dir, threads=threads, resume=True, progress=progress)
-        done = (f"resumed (extended to {job.settings.run.generations} generations)"
-                if extended else "resumed")
+        done = "resumed"
     else:
         evolve(job.settings, run_dir, threads=threads, force=True, progress=progress)
         done = "ran"
