@@ -71,17 +71,17 @@ class Run:
     @property
     def elite(self) -> np.ndarray:
         """(n,) float64: elite.npz's genome (the body's genes first where the body evolves)."""
-        return load_elite(self.path, self.settings.episode.genome_size)[0]
+        return self.genome()[0]
 
     @property
     def elite_fitness(self) -> float:
         """The fitness recorded for the elite (elite.npz's ``fitness``)."""
-        return float(load_elite(self.path, self.settings.episode.genome_size)[1]["fitness"])
+        return float(self.genome()[1]["fitness"])
 
     @property
     def elite_generation(self) -> int:
         """The generation whose evaluation recorded the elite's fitness (0-based)."""
-        return int(load_elite(self.path, self.settings.episode.genome_size)[1]["generation"])
+        return int(self.genome()[1]["generation"])
 
     def genome(self, cell: tuple[int, int] | None = None) -> tuple[np.ndarray, dict]:
         """(genome, its info: ``fitness`` and ``generation`` or ``cell``): the elite, or with
@@ -110,15 +110,11 @@ class Run:
                 cell: tuple[int, int] | None = None) -> dict:
         """What ``aquaevo analyze --json`` prints: the elite's episode measured (with the run's
         light, or ``light`` in m); ``cell``: a map-elites cell's elite."""
-        from dataclasses import replace
-
         from aquaevo.measure.analysis import analyze
 
         genome, _ = self.genome(cell)
         episode, body_genome = self.settings.episode.body_of(genome)
-        if light is not None:
-            episode = replace(episode, task=replace(episode.task, light=_vector(light)))
-        result = analyze(body_genome, episode)
+        result = analyze(body_genome, _with_light(episode, light))
         if self.settings.episode.morphology.evolve:  # the elite's own body, decoded
             from aquaevo.creature import creature_to_dict
             from aquaevo.creature.morphology import descriptor_values
@@ -149,10 +145,7 @@ class Run:
         else:
             whole, info = self.genome(cell)
         episode, body_genome = self.settings.episode.body_of(whole)
-        if light is not None:
-            from dataclasses import replace
-
-            episode = replace(episode, task=replace(episode.task, light=_vector(light)))
+        episode = _with_light(episode, light)
         out = self._out(out)
         world = build_world(episode)
         rec = record(body_genome, world=world, water_forces=True, progress=progress)
@@ -210,11 +203,14 @@ class Run:
         return path
 
 
-def _vector(light) -> tuple[float, float, float]:
-    values = tuple(float(v) for v in light)
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise ValueError(f"light must be three finite numbers X, Y, Z in m, got {light!r}")
-    return values
+def _with_light(episode, light):
+    """``episode`` with its light moved to ``light`` (x, y, z in m; None: as it is), checked as
+    ``task.light`` is."""
+    if light is None:
+        return episode
+    from dataclasses import replace
+
+    return replace(episode, task=replace(episode.task, light=light))
 
 
 def load_run(path: str | Path) -> Run:
